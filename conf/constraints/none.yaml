@@ -1,0 +1,2 @@
+gradeability: none
+max_inclination_deg: 0.0

@@ -1,0 +1,24 @@
+# Evaluate one design: python -m evtx_jax.evaluate +vehicle=leaf design=leaf_baseline
+defaults:
+  - _self_
+  - transmission: fgt
+  - gearbox: fixed_efficiency
+  - cycle: cadc
+  - constraints: paper
+  - motor: leaf2012
+  - shift: paper
+  - design: leaf_baseline
+
+vehicle_file: null
+sweep:
+  precision: float32
+  plots: true
+
+hydra:
+  run:
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}_evaluate_${cycle.name}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

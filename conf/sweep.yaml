@@ -1,0 +1,31 @@
+# Exhaustive design sweep: python -m evtx_jax.sweep +vehicle=leaf [overrides]
+defaults:
+  - _self_
+  - transmission: fgt
+  - gearbox: fixed_efficiency
+  - cycle: cadc
+  - constraints: paper
+  - motor: leaf2012
+  - shift: paper
+
+# vehicle: chosen with +vehicle=<name> (conf/vehicle/<name>.yaml) or vehicle_file=<path.yaml>
+vehicle_file: null
+
+sweep:
+  chunk_size: 256        # designs per compiled batch (bounds memory)
+  precision: float32     # float32 | float64
+  resume: true           # reuse chunk checkpoints found in the run directory
+  checkpoint: true       # write one checkpoint per chunk
+  prefilter: true        # drop designs that cannot follow the cycle even without losses
+  plots: true
+  progress: true
+  max_designs: null      # evaluate only the first N feasible candidates (debugging)
+
+hydra:
+  run:
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${transmission.name}_${cycle.name}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

@@ -1,0 +1,14 @@
+# 2012 Nissan Leaf, paper Table 1 (Carinf 2022 as cited there)
+name: leaf2012
+mass_kg: 1513               # m_v, vehicle mass without the gearbox
+frontal_area_m2: 2.27
+drag_coefficient: 0.29
+rolling_resistance: 0.01
+air_density_kgm3: 1.225
+gravity_ms2: 9.81
+wheel_radius_m: 0.327
+wheel_mass_kg: 20           # m_w, one wheel; enters through the wheel inertia only
+n_wheels: 4
+wheel_inertia_factor: 0.5   # J_w = n_wheels * k * m_w * r_w^2 (uniform disc)
+regen_fraction: 0.55        # r_b
+rotor_inertia_kgm2: 0.0     # not in the paper

@@ -1,0 +1,222 @@
+"""The co-design problem: evaluate a design (inner optimal control) and batches of them.
+
+``Problem`` bundles the parameter pytrees (vehicle, motor, gearbox model, cycle, shift
+and DP options). :func:`evaluate_design` is a pure function of (problem, teeth) for
+**one** design; :func:`evaluate_designs` vmaps it over a batch in fixed-size chunks
+(one compilation, bounded memory). The sweep is a pure function of
+(designs, cycle, params), so it can be sharded or distributed unchanged.
+
+Inner problem (paper Problem 2): for the FGT the energy is the sum of the stage
+costs; for N >= 2 gears the shift sequence minimises E_ac = sum P_ac dt + sum dE_sh by
+dynamic programming (:mod:`evtx_jax.dp`) with the shift costs of
+:mod:`evtx_jax.shifting`.
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+from functools import partial
+from typing import Any
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Bool, Float, Int
+
+from .cycles import Cycle
+from .gearbox import AbstractGearbox
+from .motor import Motor
+from .powertrain import OperatingPoints, operating_points, stage_costs
+from .vehicle import Vehicle
+
+__all__ = ["Problem", "DesignResult", "Status", "evaluate_design", "simulate_design",
+           "evaluate_designs", "TimeSeries"]
+
+
+class Status(IntEnum):
+    """Result of one design evaluation (a results enum, not exceptions under vmap)."""
+
+    OK = 0
+    INFEASIBLE = 1  # the motor cannot follow some step of the cycle in any gear
+
+
+class Problem(eqx.Module):
+    """Everything the evaluation of a design needs, as one pytree."""
+
+    vehicle: Vehicle
+    motor: Motor
+    gearbox: AbstractGearbox
+    cycle: Cycle
+    shift: Any = None            # shifting.ShiftParams (N >= 2)
+    pinion_teeth: int = eqx.field(static=True, default=17)
+    initial_gear: int | None = eqx.field(static=True, default=0)
+    max_shift_step: int = eqx.field(static=True, default=1)
+
+    @property
+    def n_gears(self) -> int:
+        return self.gearbox.n_gears
+
+
+class DesignResult(eqx.Module):
+    """Scalars of one design (batched: leading axis over designs)."""
+
+    energy: Float[Array, ""]            # E_ac [J], shifting included; +inf if infeasible
+    drive_energy: Float[Array, ""]      # sum P_ac dt along the optimal gears [J]
+    shift_energy: Float[Array, ""]      # sum of dE_sh [J]
+    battery_energy: Float[Array, ""]    # [J]
+    mass: Float[Array, ""]              # m_gb [kg]
+    n_shifts: Int[Array, ""]
+    status: Int[Array, ""]
+    max_speed_ratio: Float[Array, ""]   # max omega_m / omega_max in the gears used
+    min_torque_margin: Float[Array, ""] # min over steps of max over gears of T_env - T_m [N m]
+
+
+class TimeSeries(eqx.Module):
+    """Per-step signals of one design along its optimal gear sequence (SI)."""
+
+    time: Float[Array, " n"]
+    speed: Float[Array, " n"]
+    accel: Float[Array, " n"]
+    p_req: Float[Array, " n"]
+    gear: Int[Array, " n"]
+    omega_m: Float[Array, " n"]
+    torque_m: Float[Array, " n"]
+    p_gb_loss: Float[Array, " n"]
+    p_inertia: Float[Array, " n"]
+    p_ac: Float[Array, " n"]
+    p_batt: Float[Array, " n"]
+    shift_energy: Float[Array, " n"]
+    op: OperatingPoints
+
+
+def _ratios(problem: Problem, teeth, dtype):
+    t = jnp.asarray(teeth).astype(dtype)
+    return t[:-1] / problem.pinion_teeth, t[-1] / problem.pinion_teeth
+
+
+def _solve(problem: Problem, teeth):
+    dtype = problem.cycle.v.dtype
+    ratios, fd = _ratios(problem, teeth, dtype)
+    state = problem.gearbox.prepare(ratios, fd)
+    op = operating_points(problem.vehicle, problem.motor, problem.gearbox, state,
+                          problem.cycle, ratios, fd)
+    cost = stage_costs(op, problem.cycle.dt)
+    n = cost.shape[0]
+    if problem.n_gears == 1:
+        gears = jnp.zeros((n,), jnp.int32)
+        shift_e = jnp.zeros((n,), dtype)
+        total = jnp.sum(cost[:, 0])
+    else:
+        from . import dp, shifting
+
+        sc = shifting.shift_cost_matrix(op.omega_m, op.torque_m, state.inertia_in,
+                                        state.inertia_out, state.actuation_energy,
+                                        problem.shift, max_step=problem.max_shift_step)
+        sol = dp.solve(cost, sc, initial_gear=problem.initial_gear)
+        gears = sol.gears.astype(jnp.int32)
+        total = sol.cost
+        prev = jnp.concatenate([gears[:1], gears[:-1]])
+        step_sc = sc[jnp.arange(n), prev, gears]
+        shift_e = jnp.where(prev != gears, step_sc, 0.0)
+        shift_e = jnp.where(jnp.isfinite(shift_e), shift_e, 0.0)
+    return state, op, cost, gears, shift_e, total
+
+
+def _pick(x, gears):
+    return jnp.take_along_axis(x, gears[:, None], axis=1)[:, 0]
+
+
+def _result(problem, state, op, cost, gears, shift_e, total) -> DesignResult:
+    motor = problem.motor
+    dt = problem.cycle.dt
+    feasible = jnp.isfinite(total)
+    w = _pick(op.omega_m, gears)
+    t = _pick(op.torque_m, gears)
+    p_batt = motor.battery_power(w, t)
+    shift_total = jnp.sum(shift_e)
+    eta_chain = motor.battery_efficiency * motor.inverter_efficiency
+    e_batt = jnp.sum(p_batt) * dt + shift_total / eta_chain
+    t_env = motor.envelope(op.omega_m)
+    margin = jnp.where(op.omega_m <= motor.max_speed, t_env - op.torque_m, -jnp.inf)
+    inf = jnp.asarray(jnp.inf, total.dtype)
+    return DesignResult(
+        energy=jnp.where(feasible, total, inf),
+        drive_energy=jnp.where(feasible, jnp.sum(_pick(op.p_ac, gears)) * dt, inf),
+        shift_energy=shift_total,
+        battery_energy=jnp.where(feasible, e_batt, inf),
+        mass=state.mass_kg,
+        n_shifts=jnp.sum(gears[1:] != gears[:-1]).astype(jnp.int32),
+        status=jnp.where(feasible, Status.OK, Status.INFEASIBLE).astype(jnp.int32),
+        max_speed_ratio=jnp.max(op.omega_m[:, -1]) / motor.max_speed,
+        min_torque_margin=jnp.min(jnp.max(margin, axis=1)),
+    )
+
+
+def evaluate_design(problem: Problem, teeth: Int[Array, " N1"]) -> DesignResult:
+    """Optimal E_ac of one design ``teeth = [k_1..k_N, k_fd]`` (pure; vmap it)."""
+    return _result(problem, *_solve(problem, teeth))
+
+
+@eqx.filter_jit
+def simulate_design(problem: Problem, teeth) -> tuple[DesignResult, TimeSeries]:
+    """One design with its time series along the optimal gear sequence."""
+    state, op, cost, gears, shift_e, total = _solve(problem, teeth)
+    res = _result(problem, state, op, cost, gears, shift_e, total)
+    w = _pick(op.omega_m, gears)
+    t = _pick(op.torque_m, gears)
+    cyc = problem.cycle
+    ts = TimeSeries(time=cyc.time, speed=cyc.v, accel=cyc.a, p_req=op.p_req, gear=gears,
+                    omega_m=w, torque_m=t, p_gb_loss=_pick(op.p_gb_loss, gears),
+                    p_inertia=_pick(op.p_inertia, gears), p_ac=_pick(op.p_ac, gears),
+                    p_batt=problem.motor.battery_power(w, t), shift_energy=shift_e, op=op)
+    return res, ts
+
+
+@eqx.filter_jit
+def _evaluate_chunk(problem: Problem, teeth: Int[Array, "c N1"]) -> DesignResult:
+    return jax.vmap(partial(evaluate_design, problem))(teeth)
+
+
+def evaluate_designs(problem: Problem, teeth: np.ndarray, chunk_size: int = 256,
+                     on_chunk=None, done: dict | None = None) -> DesignResult:
+    """Evaluate a batch of designs in fixed-size chunks (the last one padded).
+
+    Args:
+        teeth: int array ``(n, N + 1)``.
+        chunk_size: designs per compiled call; bounds memory to about
+            ``chunk_size * n_steps * N * 100`` bytes.
+        on_chunk: optional callback ``(index, n_chunks, DesignResult as numpy dict)``
+            (progress, checkpoints).
+        done: optional ``{chunk_index: numpy dict}`` of chunks already evaluated (resume).
+
+    Returns a :class:`DesignResult` of numpy arrays with leading axis ``n``.
+    """
+    teeth = np.asarray(teeth, dtype=np.int32)
+    n = teeth.shape[0]
+    if n == 0:
+        raise ValueError("no design to evaluate: the constraints leave an empty design space")
+    chunk_size = max(1, min(int(chunk_size), n))
+    n_chunks = -(-n // chunk_size)
+    parts = []
+    for i in range(n_chunks):
+        if done is not None and i in done:
+            parts.append(done[i])
+            if on_chunk is not None:
+                on_chunk(i, n_chunks, None)
+            continue
+        block = teeth[i * chunk_size:(i + 1) * chunk_size]
+        m = block.shape[0]
+        if m < chunk_size:
+            block = np.concatenate([block, np.repeat(block[-1:], chunk_size - m, 0)], 0)
+        res = _evaluate_chunk(problem, jnp.asarray(block))
+        res = {k: np.asarray(v)[:m] for k, v in _fields(res).items()}
+        parts.append(res)
+        if on_chunk is not None:
+            on_chunk(i, n_chunks, res)
+    merged = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    return DesignResult(**merged)
+
+
+def _fields(res: DesignResult) -> dict:
+    return {f: getattr(res, f) for f in DesignResult.__dataclass_fields__}

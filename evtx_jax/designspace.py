@@ -1,0 +1,129 @@
+"""The discrete design space: integer teeth counts, ordering and static constraints.
+
+A design is a row of integers ``[k_1, ..., k_N, k_fd]``: the teeth of the driven gear of
+each gear pair and of the final-drive gear; every pinion has ``N_t`` teeth, so
+gamma_j = k_j / N_t (paper: "gamma_j N_t in N", step 1/N_t). Enumeration is in integer
+arithmetic: ratio bounds become teeth bounds ceil(N_t gamma_min) .. floor(N_t gamma_max)
+computed with :class:`fractions.Fraction`, the order gamma_1 > gamma_2 > ... becomes
+k_1 > k_2 > ..., and the product bounds below compare integer products k_j k_fd with an
+integer threshold, so no float ties decide membership.
+
+Static constraints (config group ``constraints``):
+
+* top speed (always): the lowest gear reaches v_max below omega_m,max:
+  gamma_N gamma_fd v_max / r_w <= omega_max.
+* gradeability, ``rule``:
+  - ``"paper"``: gamma_1 gamma_fd >= g r_w m_v (c_r cos b + sin b) / T_max (printed);
+  - ``"launch_peak_accel"``: gamma_1 gamma_fd >= r_w m_v (g (c_r cos b + sin b) + a_max)
+    / T_max: launch on the slope with the cycle's peak acceleration;
+  - ``"none"``.
+* cycle feasibility (the motor follows every step in at least one gear) is decided by
+  the evaluation itself: an infeasible design gets an infinite energy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+from itertools import combinations
+
+import numpy as np
+
+__all__ = ["DesignSpace", "enumerate_designs", "teeth_bounds", "product_threshold",
+           "static_constraints", "max_inclination_deg", "GRADE_RULES"]
+
+GRADE_RULES = ("paper", "launch_peak_accel", "none")
+
+
+def teeth_bounds(pinion_teeth: int, ratio_min, ratio_max, teeth_step: int = 1):
+    """Integer teeth range [lo, hi] with gamma in [gamma_min, gamma_max], exactly."""
+    lo = math.ceil(Fraction(str(ratio_min)) * pinion_teeth)
+    hi = math.floor(Fraction(str(ratio_max)) * pinion_teeth)
+    if lo > hi:
+        raise ValueError(f"transmission.ratio_min={ratio_min} > ratio_max={ratio_max}: "
+                         "no teeth count fits")
+    if teeth_step < 1:
+        raise ValueError(f"transmission.teeth_step must be >= 1, got {teeth_step}")
+    return lo, hi, list(range(lo, hi + 1, int(teeth_step)))
+
+
+def enumerate_designs(n_gears: int, pinion_teeth: int, ratio_min, ratio_max,
+                      teeth_step: int = 1) -> np.ndarray:
+    """Every candidate ``[k_1 > ... > k_N, k_fd]`` as an int64 array ``(n, N + 1)``."""
+    if n_gears < 1:
+        raise ValueError(f"transmission.n_gears must be >= 1, got {n_gears}")
+    if pinion_teeth < 1:
+        raise ValueError(f"transmission.pinion_teeth must be >= 1, got {pinion_teeth}")
+    _, _, ks = teeth_bounds(pinion_teeth, ratio_min, ratio_max, teeth_step)
+    gears = np.array([sorted(c, reverse=True) for c in combinations(ks, n_gears)],
+                     dtype=np.int64).reshape(-1, n_gears)
+    fd = np.asarray(ks, dtype=np.int64)
+    out = np.concatenate([np.repeat(gears, len(fd), axis=0),
+                          np.tile(fd, len(gears))[:, None]], axis=1)
+    return out
+
+
+def product_threshold(value: float, pinion_teeth: int, kind: str) -> int:
+    """Integer bound on k_j k_fd equivalent to ``gamma_j gamma_fd >= / <= value``."""
+    x = value * pinion_teeth ** 2
+    return math.ceil(x - 1e-9) if kind == "min" else math.floor(x + 1e-9)
+
+
+def _grade_force_per_mass(gravity, c_r, beta_rad):
+    return gravity * (c_r * math.cos(beta_rad) + math.sin(beta_rad))
+
+
+def max_inclination_deg(gear_product, max_torque, wheel_radius, mass, c_r, gravity,
+                        accel=0.0):
+    """Steepest road [deg] on which the car launches in a gear of ratio product G.
+
+    Solves G T_max / r_w = m (g (c_r cos b + sin b) + a) for b (90 deg if never limiting).
+    """
+    x = (np.asarray(gear_product, dtype=np.float64) * max_torque / wheel_radius / mass - accel) / gravity
+    r = math.hypot(1.0, c_r)
+    phi = math.atan(c_r)
+    s = np.clip(x / r, -1.0, 1.0)
+    return np.degrees(np.where(x / r >= 1.0, np.pi / 2, np.arcsin(s) - phi))
+
+
+@dataclass(frozen=True)
+class DesignSpace:
+    """Candidates and static constraints of one study (integers only)."""
+
+    n_gears: int
+    pinion_teeth: int
+    candidates: np.ndarray
+    top_speed_max_product: int
+    grade_min_product: int
+    grade_rule: str
+
+    def static_mask(self) -> np.ndarray:
+        k = self.candidates
+        lowest = k[:, self.n_gears - 1] * k[:, -1]
+        first = k[:, 0] * k[:, -1]
+        return (lowest <= self.top_speed_max_product) & (first >= self.grade_min_product)
+
+    def ratios(self, designs: np.ndarray) -> np.ndarray:
+        return designs.astype(np.float64) / self.pinion_teeth
+
+
+def static_constraints(*, n_gears, pinion_teeth, ratio_min, ratio_max, teeth_step,
+                       grade_rule, max_inclination_deg_, v_max, a_max, wheel_radius,
+                       vehicle_mass, rolling_resistance, gravity, max_torque,
+                       max_speed) -> DesignSpace:
+    """Build the :class:`DesignSpace` for a vehicle, motor and cycle (SI inputs)."""
+    if grade_rule not in GRADE_RULES:
+        raise ValueError(f"constraints.gradeability must be one of {GRADE_RULES}, got {grade_rule!r}")
+    cands = enumerate_designs(n_gears, pinion_teeth, ratio_min, ratio_max, teeth_step)
+    g_top = max_speed * wheel_radius / max(v_max, 1e-12)
+    top = product_threshold(g_top, pinion_teeth, "max")
+    beta = math.radians(max_inclination_deg_)
+    if grade_rule == "none":
+        gmin = 0
+    else:
+        acc = a_max if grade_rule == "launch_peak_accel" else 0.0
+        need = wheel_radius * vehicle_mass * (_grade_force_per_mass(gravity, rolling_resistance, beta) + acc) / max_torque
+        gmin = product_threshold(need, pinion_teeth, "min")
+    return DesignSpace(n_gears=n_gears, pinion_teeth=pinion_teeth, candidates=cands,
+                       top_speed_max_product=top, grade_min_product=gmin, grade_rule=grade_rule)

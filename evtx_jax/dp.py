@@ -1,0 +1,464 @@
+"""Finite-horizon dynamic programming over the gear state (the paper's inner control layer).
+
+The paper ("Optimization Problem", Problem 1/2) minimises, for one design p,
+
+    E_ac(p, u) = sum_t P_ac(t, i_t) dt + Delta E_sh(u),   i_{t+1} = i_t + u_t,
+
+with the shift input u in {-1, 0, +1} (only neighbouring gears). Discretised with a 1 s
+Euler step, this is a shortest path through a trellis of T time steps x N gears. Here the
+physics is already folded into two cost tensors, for **one design**:
+
+``stage_cost[t, k]``  (T, N) [J]
+    energy of time step t spent in gear k; ``+inf`` where the motor cannot follow the
+    cycle in gear k.
+``shift_cost[t, i, k]``  (T, N, N) [J]
+    cost of being in gear i at step t-1 and in gear k at step t (a shift *into* step t).
+    0 on the diagonal, ``+inf`` where the transition is not allowed (beyond
+    ``max_step``). ``shift_cost[0]`` is ignored (there is no step -1).
+
+The objective for a gear sequence x_0 .. x_{T-1} (gears 0-based, 0 = first gear) is
+
+    J(x) = sum_{t=0}^{T-1} stage_cost[t, x_t] + sum_{t=1}^{T-1} shift_cost[t, x_{t-1}, x_t].
+
+Initial gear: ``initial_gear=g`` fixes x_0 = g (default 0: the paper starts in first
+gear); ``initial_gear=None`` lets the DP pick the best x_0 ("free").
+
+Backward recursion (Bellman), evaluated in exactly this association everywhere::
+
+    V_{T-1}(i) = stage_cost[T-1, i]
+    V_t(i)     = stage_cost[t, i] + min_k ( shift_cost[t+1, i, k] + V_{t+1}(k) )
+
+Tie rule (identical in :func:`solve`, :func:`solve_numpy`, :func:`brute_force`, and
+:func:`solve_associative` up to its rounding):
+
+* next gear: among the k attaining the minimum (exact float equality, inf == inf
+  included), **stay** (k = i) if staying is among them, otherwise the **lowest** k;
+* free initial gear: the lowest i attaining min_i V_0(i).
+
+Equivalently the returned trajectory is, among all optimal sequences, the
+lexicographically smallest under the per-step key ``(x_t != x_{t-1}, x_t)``. When the
+optimum is +inf every sequence ties, so an infeasible design (from the given initial
+gear) returns ``cost = +inf``, ``feasible = False`` and the constant trajectory
+x_t = x_0 (x_0 = 0 when free). Nothing here subtracts costs, so no ``inf - inf`` arises; NaN inputs are
+mapped to +inf. Costs must be > -inf.
+
+Numerics: all sums are done in the input dtype (float32 by default, float64 when the
+inputs are float64) and with the same association in the JAX and NumPy versions, so in
+float64 the JAX and NumPy results agree bit for bit.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Optional
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, ArrayLike, Bool, Float, Int
+
+__all__ = [
+    "DPSolution",
+    "transition_mask",
+    "build_shift_cost",
+    "neighbour_shift_cost",
+    "solve",
+    "solve_associative",
+    "solve_numpy",
+    "brute_force",
+    "trajectory_cost",
+]
+
+
+class DPSolution(eqx.Module):
+    """Result of the gear DP for one design (a batch of them under ``jax.vmap``).
+
+    Attributes:
+        cost: optimal total cost J* [J] (``+inf`` when no admissible finite sequence).
+        gears: optimal gear trajectory x_0..x_{T-1}, 0-based, int32, shape (T,).
+        n_shifts: number of steps t >= 1 with x_t != x_{t-1} (int32).
+        feasible: ``isfinite(cost)``.
+        value: optional cost-to-go V_t(i), shape (T, N) (``None`` unless requested).
+    """
+
+    cost: Float[Array, ""]
+    gears: Int[Array, " T"]
+    n_shifts: Int[Array, ""]
+    feasible: Bool[Array, ""]
+    value: Optional[Float[Array, "T N"]] = None
+
+
+# --------------------------------------------------------------------------------------
+# building the shift-cost tensor
+# --------------------------------------------------------------------------------------
+
+
+def transition_mask(n_gears: int, max_step: int = 1) -> Bool[np.ndarray, "N N"]:
+    """Admissible transitions i -> k: ``|k - i| <= max_step`` (paper: u in {-1, 0, +1}).
+
+    Returns a NumPy bool array (a constant; usable inside jit).
+    """
+    idx = np.arange(n_gears)
+    return np.abs(idx[:, None] - idx[None, :]) <= max_step
+
+
+def build_shift_cost(
+    per_shift: Float[ArrayLike, "*T N N"],
+    n_steps: Optional[int] = None,
+    max_step: int = 1,
+) -> Float[Array, "T N N"]:
+    """(T, N, N) shift-cost tensor from a per-step (T, N, N) or constant (N, N) matrix.
+
+    Sets the diagonal to 0 and every transition with ``|k - i| > max_step`` to +inf.
+    A constant (N, N) matrix is broadcast to ``n_steps`` steps (required then).
+    """
+    c = jnp.asarray(per_shift)
+    if not jnp.issubdtype(c.dtype, jnp.floating):
+        c = c.astype(float)
+    if c.ndim == 2:
+        if n_steps is None:
+            raise ValueError("n_steps is required for a constant (N, N) shift cost")
+        c = jnp.broadcast_to(c, (n_steps,) + c.shape)
+    n = c.shape[-1]
+    mask = transition_mask(n, max_step)
+    eye = np.eye(n, dtype=bool)
+    c = jnp.where(mask, c, jnp.inf)
+    return jnp.where(eye, jnp.zeros((), c.dtype), c)
+
+
+def neighbour_shift_cost(
+    up: Float[ArrayLike, "T Nm1"],
+    down: Float[ArrayLike, "T Nm1"],
+) -> Float[Array, "T N N"]:
+    """(T, N, N) tensor allowing only neighbouring shifts (paper, u in {-1, 0, +1}).
+
+    Args:
+        up: ``up[t, i]`` cost of the upshift i -> i+1 into step t, shape (T, N-1).
+        down: ``down[t, i]`` cost of the downshift i+1 -> i into step t, shape (T, N-1).
+    """
+    up = jnp.asarray(up)
+    down = jnp.asarray(down)
+    t, nm1 = jnp.broadcast_shapes(up.shape, down.shape)
+    n = nm1 + 1
+    dtype = jnp.result_type(up, down, float)
+    c = jnp.full((t, n, n), jnp.inf, dtype)
+    c = c.at[:, jnp.arange(n), jnp.arange(n)].set(0.0)
+    c = c.at[:, jnp.arange(nm1), jnp.arange(1, n)].set(jnp.broadcast_to(up, (t, nm1)))
+    c = c.at[:, jnp.arange(1, n), jnp.arange(nm1)].set(jnp.broadcast_to(down, (t, nm1)))
+    return c
+
+
+# --------------------------------------------------------------------------------------
+# JAX solver
+# --------------------------------------------------------------------------------------
+
+
+def _prepare(stage_cost, shift_cost):
+    stage = jnp.asarray(stage_cost)
+    shift = jnp.asarray(shift_cost)
+    dtype = jnp.result_type(stage, shift)
+    if not jnp.issubdtype(dtype, jnp.floating):
+        dtype = jnp.result_type(float)
+    stage = stage.astype(dtype)
+    shift = shift.astype(dtype)
+    inf = jnp.asarray(jnp.inf, dtype)
+    stage = jnp.where(jnp.isnan(stage), inf, stage)
+    shift = jnp.where(jnp.isnan(shift), inf, shift)
+    return stage, shift
+
+
+def _select(q: Array) -> tuple[Array, Array]:
+    """Row-wise min of q (..., N, N) over the last axis with the tie rule.
+
+    Returns (m, choice): m[..., i] = min_k q[..., i, k], choice = i if q[..., i, i] == m
+    else the first k with q[..., i, k] == m.
+    """
+    n = q.shape[-1]
+    m = jnp.min(q, axis=-1)
+    is_min = q == m[..., None]
+    stay = jnp.diagonal(is_min, axis1=-2, axis2=-1)
+    first = jnp.argmax(is_min, axis=-1)
+    choice = jnp.where(stay, jnp.arange(n), first)
+    return m, choice
+
+
+def _policy_dtype(n: int):
+    return jnp.int8 if n <= 127 else jnp.int32
+
+
+def _forward(policy: Array, g0: Array) -> Array:
+    """x_0 = g0, x_{t+1} = policy[t, x_t]; policy (T-1, N)."""
+
+    def step(x, pol_t):
+        x_next = pol_t[x].astype(jnp.int32)
+        return x_next, x_next
+
+    _, rest = jax.lax.scan(step, g0, policy)
+    return jnp.concatenate([g0[None], rest])
+
+
+def _initial(v0: Array, initial_gear) -> tuple[Array, Array]:
+    if initial_gear is None:
+        g0 = jnp.argmin(v0).astype(jnp.int32)  # first (lowest) minimiser
+    else:
+        g0 = jnp.asarray(initial_gear, jnp.int32)
+    return v0[g0], g0
+
+
+def _finish(cost, gears, value):
+    feasible = jnp.isfinite(cost)
+    gears = jnp.where(feasible, gears, gears[0])  # infeasible: constant x_t = x_0
+    n_shifts = jnp.sum(gears[1:] != gears[:-1]).astype(jnp.int32)
+    return DPSolution(
+        cost=cost,
+        gears=gears,
+        n_shifts=n_shifts,
+        feasible=feasible,
+        value=value,
+    )
+
+
+def solve(
+    stage_cost: Float[ArrayLike, "T N"],
+    shift_cost: Float[ArrayLike, "T N N"],
+    initial_gear: Optional[int | Int[ArrayLike, ""]] = 0,
+    *,
+    return_value: bool = False,
+    unroll: int = 1,
+) -> DPSolution:
+    """Optimal gear sequence of one design by backward DP (``lax.scan``) + forward pass.
+
+    Args:
+        stage_cost: (T, N) [J], +inf = gear infeasible at that step.
+        shift_cost: (T, N, N) [J], ``[t, i, k]`` = shift from gear i at t-1 to k at t;
+            ``shift_cost[0]`` is ignored.
+        initial_gear: gear at t = 0 (0-based; may be a traced int) or ``None`` = free.
+        return_value: also return the cost-to-go V (T, N) in ``DPSolution.value``.
+        unroll: ``lax.scan`` unroll factor (performance knob only).
+
+    Returns:
+        :class:`DPSolution`. Vmappable over designs: ``jax.vmap(solve)(stage, shift)``
+        (``initial_gear`` and the keywords are then closed over or static).
+
+    The backward scan runs over t = T-2 .. 0 with carry V_{t+1} (N,) and emits the
+    argmin policy[t, i] (next gear x_{t+1} given x_t = i) as int8 (N <= 127); the forward
+    scan composes the policy from x_0. Dtype follows the inputs.
+    """
+    stage, shift = _prepare(stage_cost, shift_cost)
+    n_t, n = stage.shape
+    if shift.shape != (n_t, n, n):
+        raise ValueError(f"shift_cost must be {(n_t, n, n)}, got {shift.shape}")
+    pdt = _policy_dtype(n)
+
+    def back(v_next, xs):
+        stage_t, shift_t1 = xs
+        q = shift_t1 + v_next[None, :]
+        m, choice = _select(q)
+        v = stage_t + m
+        out = (choice.astype(pdt), v) if return_value else choice.astype(pdt)
+        return v, out
+
+    v_last = stage[-1]
+    v0, out = jax.lax.scan(back, v_last, (stage[:-1], shift[1:]), reverse=True,
+                           unroll=unroll)
+    if return_value:
+        policy, values = out
+        value = jnp.concatenate([values, v_last[None]], axis=0)
+    else:
+        policy, value = out, None
+    cost, g0 = _initial(v0, initial_gear)
+    gears = _forward(policy, g0)
+    return _finish(cost, gears, value)
+
+
+def _minplus(a: Array, b: Array) -> Array:
+    """Min-plus product (a (x) b)[..., i, k] = min_j a[..., i, j] + b[..., j, k]."""
+    return jnp.min(a[..., :, :, None] + b[..., None, :, :], axis=-2)
+
+
+def solve_associative(
+    stage_cost: Float[ArrayLike, "T N"],
+    shift_cost: Float[ArrayLike, "T N N"],
+    initial_gear: Optional[int | Int[ArrayLike, ""]] = 0,
+    *,
+    return_value: bool = False,
+) -> DPSolution:
+    """Same problem as :func:`solve`, parallel in time (O(log T) depth).
+
+    Temporal parallelisation of the Bellman recursion (Särkkä & García-Fernández, "Temporal
+    parallelization of dynamic programming and linear quadratic control", IEEE TAC 2023):
+    with the min-plus transition matrices A_t[i, k] = shift_cost[t, i, k] + stage_cost[t, k]
+    (t >= 1), the cost-to-go is V_t(i) = stage_cost[t, i] + min_k (A_{t+1} (x) ... (x)
+    A_{T-1})[i, k], i.e. a reversed ``lax.associative_scan`` over min-plus products. The
+    policy then follows from V with the same tie rule as :func:`solve`, and the forward
+    pass is an associative scan of index-map compositions.
+
+    The min-plus products associate the additions differently from :func:`solve`, so
+    costs agree to rounding, and trajectories agree except at near-ties (exactly on
+    integer-valued data). Work is O(T N^3) vs O(T N^2): worthwhile on accelerators, not
+    on a 2-core CPU.
+    """
+    stage, shift = _prepare(stage_cost, shift_cost)
+    n_t, n = stage.shape
+    if shift.shape != (n_t, n, n):
+        raise ValueError(f"shift_cost must be {(n_t, n, n)}, got {shift.shape}")
+    dtype = stage.dtype
+    if n_t == 1:
+        value = stage
+        cost, g0 = _initial(stage[0], initial_gear)
+        return _finish(cost, g0[None], value if return_value else None)
+
+    a = shift[1:] + stage[1:, None, :]  # (T-1, N, N)
+    # suffix[t] = A_{t+1} (x) ... (x) A_{T-1}, t = 0 .. T-2 (reverse scan; the combine
+    # gets (later, earlier) operands there, hence the swap)
+    suffix = jax.lax.associative_scan(lambda x, y: _minplus(y, x), a, reverse=True)
+    v_head = stage[:-1] + jnp.min(suffix, axis=-1)  # V_0 .. V_{T-2}
+    v_last = stage[-1]
+    value = jnp.concatenate([v_head, v_last[None]], axis=0)  # (T, N)
+
+    # policy[t, i] for t = 0..T-2 from V_{t+1}
+    q = shift[1:] + value[1:, None, :]
+    _, policy = _select(q)  # (T-1, N) int
+    policy = policy.astype(jnp.int32)
+
+    cost, g0 = _initial(value[0], initial_gear)
+
+    # forward: x_{t+1} = (f_t o ... o f_0)(x_0), f_t = policy[t]; compose index maps
+    # (earlier, later) -> later[earlier]
+    def compose(f, g):  # f earlier, g later (batched over leading axis)
+        return jnp.take_along_axis(g, f, axis=-1)
+
+    maps = jax.lax.associative_scan(compose, policy)  # maps[t] = f_t o ... o f_0
+    rest = maps[:, g0]
+    gears = jnp.concatenate([g0[None], rest.astype(jnp.int32)])
+    del dtype
+    return _finish(cost, gears, value if return_value else None)
+
+
+# --------------------------------------------------------------------------------------
+# references (NumPy, float64, explicit loops)
+# --------------------------------------------------------------------------------------
+
+
+def _np_prepare(stage_cost, shift_cost):
+    stage = np.array(stage_cost, dtype=np.float64)
+    shift = np.array(shift_cost, dtype=np.float64)
+    stage[np.isnan(stage)] = np.inf
+    shift[np.isnan(shift)] = np.inf
+    return stage, shift
+
+
+def solve_numpy(
+    stage_cost: Float[ArrayLike, "T N"],
+    shift_cost: Float[ArrayLike, "T N N"],
+    initial_gear: Optional[int] = 0,
+) -> dict:
+    """Reference DP: NumPy float64, explicit Python loops over time and states.
+
+    Same recursion, association and tie rule as :func:`solve`. Returns a dict with
+    ``cost`` (float), ``gears`` (T,) int32, ``n_shifts`` (int), ``feasible`` (bool) and
+    ``value`` (T, N).
+    """
+    stage, shift = _np_prepare(stage_cost, shift_cost)
+    n_t, n = stage.shape
+    value = np.empty((n_t, n))
+    policy = np.zeros((max(n_t - 1, 0), n), dtype=np.int32)
+    value[n_t - 1] = stage[n_t - 1]
+    for t in range(n_t - 2, -1, -1):
+        for i in range(n):
+            best = np.inf
+            arg = -1
+            for k in range(n):
+                q = shift[t + 1, i, k] + value[t + 1, k]
+                if arg < 0 or q < best:
+                    best, arg = q, k
+            # tie rule: stay if staying attains the minimum, else the lowest minimiser
+            if shift[t + 1, i, i] + value[t + 1, i] == best:
+                arg = i
+            policy[t, i] = arg
+            value[t, i] = stage[t, i] + best
+    if initial_gear is None:
+        g0 = int(np.argmin(value[0]))
+    else:
+        g0 = int(initial_gear)
+    gears = np.empty(n_t, dtype=np.int32)
+    gears[0] = g0
+    for t in range(n_t - 1):
+        gears[t + 1] = policy[t, gears[t]]
+    cost = float(value[0, g0])
+    if not np.isfinite(cost):
+        gears[:] = g0  # infeasible: constant trajectory (all sequences tie at +inf)
+    return dict(cost=cost, gears=gears, n_shifts=int(np.sum(gears[1:] != gears[:-1])),
+                feasible=bool(np.isfinite(cost)), value=value)
+
+
+def trajectory_cost(stage_cost, shift_cost, gears) -> float:
+    """J(x) in float64, summed in the DP's (right-fold) association.
+
+    ``stage[0] + (shift[1] + (stage[1] + (shift[2] + ... + stage[T-1])))``.
+    """
+    stage, shift = _np_prepare(stage_cost, shift_cost)
+    return _right_fold(stage, shift, [int(x) for x in gears])
+
+
+def _right_fold(stage: np.ndarray, shift: np.ndarray, g: list[int]) -> float:
+    c = stage[-1, g[-1]]
+    for t in range(len(g) - 2, -1, -1):
+        c = stage[t, g[t]] + (shift[t + 1, g[t], g[t + 1]] + c)
+    return float(c)
+
+
+def brute_force(
+    stage_cost: Float[ArrayLike, "T N"],
+    shift_cost: Float[ArrayLike, "T N N"],
+    initial_gear: Optional[int] = 0,
+) -> dict:
+    """Exhaustive search over every admissible gear sequence (short horizons only).
+
+    Admissible: each transition i -> k (k != i) has a finite shift cost (staying is always
+    admissible). Each sequence's cost is summed in the DP's right-fold association
+    (:func:`trajectory_cost`), so exact ties are the DP's ties. Among the optimal sequences
+    the one returned is the lexicographically smallest under the key
+    ``(x_0 if free, then (x_t != x_{t-1}, x_t) for t >= 1)`` -- the DP's tie rule. (Both
+    agree whenever rounding does not merge distinct partial costs; always on data whose
+    sums are exact, e.g. small integers.)
+
+    Enumeration: the admissible successor lists are built per step, and
+    ``itertools.product`` over the first gear plus a depth-first walk over the remaining
+    steps. Cost ~ (number of admissible sequences) * T.
+    """
+    stage, shift = _np_prepare(stage_cost, shift_cost)
+    n_t, n = stage.shape
+    starts = range(n) if initial_gear is None else [int(initial_gear)]
+    succ = [
+        [[k for k in range(n) if k == i or np.isfinite(shift[t, i, k])] for i in range(n)]
+        for t in range(n_t)
+    ]
+
+    best_key = None
+    best_seq = None
+
+    def walk(seq):
+        nonlocal best_key, best_seq
+        t = len(seq)
+        if t == n_t:
+            c = _right_fold(stage, shift, seq)
+            key = (c, seq[0] if initial_gear is None else 0) + tuple(
+                itertools.chain.from_iterable(
+                    (int(seq[s] != seq[s - 1]), seq[s]) for s in range(1, n_t))
+            )
+            if best_key is None or key < best_key:
+                best_key, best_seq = key, list(seq)
+            return
+        for k in succ[t][seq[-1]]:
+            seq.append(k)
+            walk(seq)
+            seq.pop()
+
+    for (g0,) in itertools.product(starts):
+        walk([g0])
+    gears = np.asarray(best_seq, dtype=np.int32)
+    cost = float(best_key[0])
+    return dict(cost=cost, gears=gears, n_shifts=int(np.sum(gears[1:] != gears[:-1])),
+                feasible=bool(np.isfinite(cost)))

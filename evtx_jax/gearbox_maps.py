@@ -1,0 +1,55 @@
+"""Efficiency maps of a gearbox model over the motor's (speed, torque) range."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .units import RADS_TO_RPM
+
+__all__ = ["supports", "efficiency_map", "gearbox_map_axes"]
+
+
+def supports(gearbox) -> bool:
+    """Maps are drawn for gearbox models whose loss depends on the operating point."""
+    return type(gearbox).__name__ != "FixedEfficiencyGearbox"
+
+
+def efficiency_map(problem, teeth, gear: int, n_w: int = 120, n_t: int = 100):
+    """Gearbox efficiency eta = P_out / P_in over input speed x input load torque.
+
+    Returns (omega [rad/s] (n_w,), torque [N m] (n_t,), eta (n_w, n_t), loss [W]).
+    Driving (T > 0): eta = T w / (T w + P_loss); braking: (|T| w - P_loss)/(|T| w).
+    """
+    nt = problem.pinion_teeth
+    t = jnp.asarray(np.asarray(teeth), dtype=float)
+    ratios, fd = t[:-1] / nt, t[-1] / nt
+    gb = problem.gearbox
+    state = gb.prepare(ratios, fd)
+    w = np.linspace(problem.motor.max_speed * 0.01, float(problem.motor.max_speed), n_w)
+    tq = np.linspace(-float(problem.motor.max_torque), float(problem.motor.max_torque), n_t)
+    W, T = np.meshgrid(w, tq, indexing="ij")
+    loss = np.asarray(jax.jit(lambda a, b: gb.loss(state, jnp.asarray(gear), a, b))(
+        jnp.asarray(W), jnp.asarray(T)))
+    p = W * T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eta = np.where(p >= 0, p / (p + loss), (-p - loss) / (-p))
+    env = np.asarray(problem.motor.envelope(jnp.asarray(w)))
+    eta = np.where(np.abs(T) <= env[:, None], eta, np.nan)
+    return w, tq, np.clip(eta, 0.0, 1.0), loss
+
+
+def gearbox_map_axes(ax, problem, teeth, gear, omega=None, torque=None):
+    w, tq, eta, _ = efficiency_map(problem, teeth, gear)
+    W, T = np.meshgrid(w * RADS_TO_RPM, tq, indexing="ij")
+    levels = np.array([80, 85, 90, 92, 94, 95, 96, 97, 97.5, 98, 98.5, 99, 99.5, 100])
+    cs = ax.contourf(W, T, eta * 100, levels=levels, cmap="viridis", extend="min")
+    if omega is not None and len(omega):
+        ax.scatter(np.asarray(omega) * RADS_TO_RPM, torque, s=3, c="red", alpha=0.5,
+                   label="operating points")
+        ax.legend(loc="upper right", fontsize=7, markerscale=3)
+    ax.set_xlabel("input speed [rpm]")
+    ax.set_ylabel("input torque [N m]")
+    ax.set_title(f"Gearbox efficiency [%], gear {gear + 1}", fontsize=9)
+    return cs

@@ -1,0 +1,567 @@
+"""Gear-pair geometry and the load-dependent mesh losses (Xu et al. 2007 EHL friction).
+
+Contents
+--------
+* :class:`GearPair`: involute geometry of one external pair (transverse plane, no profile
+  shift, addendum m_n, dedendum 1.25 m_n), all fields arrays so pairs can be stacked/vmapped.
+* :class:`MeshParams`: material, roughness, Xu's b1..b9, quadrature order and the static
+  options that select between the paper's printed formulas and the physical ones.
+* Sliding friction loss (Xu 2007 mu-regression) and rolling (EHL pumping) loss, averaged
+  over one mesh cycle along the line of action (loss-models.md sections 2-3).
+
+Separable forms (the sweep relies on them)
+------------------------------------------
+With the oil state fixed, the slide-to-roll ratio S, the Hertz pressure and the radii of
+curvature do not depend on speed, while every surface speed is proportional to omega. Xu's
+mu is therefore proportional to v_e**b6 and the sliding loss is exactly::
+
+    P_sl(T, omega) = G(T) * |omega| ** (1 + b6)        G = mesh_sliding_torque_factor(...)
+                                                       1 + b6 = sliding_speed_exponent(params)
+
+and the rolling loss (load parameter Q = w/(E'R), the printed form) is exactly::
+
+    P_r(T, omega) = C * |T| ** 0.0126 * |omega| ** 1.658   C = mesh_rolling_coefficient(...)
+
+(``rolling_exponents(params)`` returns the two exponents; with the "thermal" Q they are
+(0, 1.6832)). ``mesh_sliding_loss``/``mesh_rolling_loss`` are implemented through these
+factorisations, so tabulating G over torque and C once per pair is exact.
+
+Coordinates
+-----------
+s runs along the line of action in the transverse plane, s = 0 at the pitch point, s > 0
+toward the pinion tip (recess when the pinion drives); contact runs from s_A < 0 to s_E > 0.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+from jax.typing import ArrayLike
+from jaxtyping import Array, Float
+
+from .oil import Fluid
+
+__all__ = [
+    "GearPair",
+    "make_gear_pair",
+    "MeshParams",
+    "xu_friction_coefficient",
+    "mesh_sliding_torque_factor",
+    "sliding_speed_exponent",
+    "mesh_sliding_loss",
+    "mesh_rolling_coefficient",
+    "rolling_exponents",
+    "mesh_rolling_loss",
+    "mesh_efficiency",
+    "mesh_path_profile",
+]
+
+#: Rolling-friction exponents of the printed Goksem-Hargreaves form (via Xu 2007).
+_ROLL_GU_EXP = 0.658
+_ROLL_Q_EXP = 0.0126
+_ROLL_PREFACTOR = 4.318
+
+#: Clamp of |S| (and |T|, |omega| guards) -- loss-models.md 3.1 "clamp S >= 1e-6".
+_S_MIN = 1e-6
+
+
+# ======================================================================================
+# Geometry
+# ======================================================================================
+class GearPair(eqx.Module):
+    """Geometry of one external involute gear pair (pinion = gear 1, wheel = gear 2).
+
+    All fields are arrays (scalars for one pair; stack a batch and ``jax.vmap``).
+
+    Attributes:
+        r_p1: pinion pitch radius [m] (transverse).
+        u: ratio z2/z1 [-] (may be non-integer; z2 is kept as a float).
+        z1: pinion tooth count [-] (float).
+        b: face width [m].
+        beta: helix angle at the pitch cylinder [rad] (0 = spur).
+        alpha_n: normal pressure angle [rad].
+
+    Derived quantities are methods (standard involute relations, loss-models.md 2.2 [M]):
+    addendum m_n, dedendum 1.25 m_n, no profile shift, standard centre distance.
+    """
+
+    r_p1: Float[Array, "..."]
+    u: Float[Array, "..."]
+    z1: Float[Array, "..."]
+    b: Float[Array, "..."]
+    beta: Float[Array, "..."]
+    alpha_n: Float[Array, "..."]
+
+    # --- tooth counts, modules, angles --------------------------------------------
+    def z2(self):
+        """Wheel tooth count z2 = u z1 (float)."""
+        return self.u * self.z1
+
+    def module_t(self):
+        """Transverse module m_t = 2 r_p1 / z1 [m]."""
+        return 2.0 * self.r_p1 / self.z1
+
+    def module_n(self):
+        """Normal module m_n = m_t cos(beta) [m]."""
+        return self.module_t() * jnp.cos(self.beta)
+
+    def alpha_t(self):
+        """Transverse pressure angle alpha_t = atan(tan alpha_n / cos beta) [rad]."""
+        return jnp.arctan(jnp.tan(self.alpha_n) / jnp.cos(self.beta))
+
+    def beta_b(self):
+        """Base helix angle beta_b = atan(tan beta cos alpha_t) [rad]."""
+        return jnp.arctan(jnp.tan(self.beta) * jnp.cos(self.alpha_t()))
+
+    # --- radii -------------------------------------------------------------------
+    def r_p2(self):
+        """Wheel pitch radius r_p2 = u r_p1 [m]."""
+        return self.u * self.r_p1
+
+    def center_distance(self):
+        """Centre distance a = r_p1 + r_p2 [m] (no profile shift)."""
+        return self.r_p1 + self.r_p2()
+
+    def r_b1(self):
+        """Pinion base radius r_p1 cos alpha_t [m]."""
+        return self.r_p1 * jnp.cos(self.alpha_t())
+
+    def r_b2(self):
+        """Wheel base radius r_p2 cos alpha_t [m]."""
+        return self.r_p2() * jnp.cos(self.alpha_t())
+
+    def r_a1(self):
+        """Pinion tip radius r_p1 + m_n [m]."""
+        return self.r_p1 + self.module_n()
+
+    def r_a2(self):
+        """Wheel tip radius r_p2 + m_n [m]."""
+        return self.r_p2() + self.module_n()
+
+    def r_f1(self):
+        """Pinion root radius r_p1 - 1.25 m_n [m]."""
+        return self.r_p1 - 1.25 * self.module_n()
+
+    def r_f2(self):
+        """Wheel root radius r_p2 - 1.25 m_n [m]."""
+        return self.r_p2() - 1.25 * self.module_n()
+
+    # --- path of contact -----------------------------------------------------------
+    def s_A(self):
+        """Start of contact on the line of action, r_p2 sin a_t - sqrt(r_a2^2 - r_b2^2) [m] (< 0)."""
+        return self.r_p2() * jnp.sin(self.alpha_t()) - jnp.sqrt(self.r_a2() ** 2 - self.r_b2() ** 2)
+
+    def s_E(self):
+        """End of contact, sqrt(r_a1^2 - r_b1^2) - r_p1 sin a_t [m] (> 0)."""
+        return jnp.sqrt(self.r_a1() ** 2 - self.r_b1() ** 2) - self.r_p1 * jnp.sin(self.alpha_t())
+
+    def path_length(self):
+        """Length of the path of contact g_alpha = s_E - s_A [m]."""
+        return self.s_E() - self.s_A()
+
+    def base_pitch(self):
+        """Transverse base pitch p_bt = pi m_t cos alpha_t [m]."""
+        return jnp.pi * self.module_t() * jnp.cos(self.alpha_t())
+
+    def contact_ratio(self):
+        """Transverse contact ratio eps_alpha = g_alpha / p_bt [-]."""
+        return self.path_length() / self.base_pitch()
+
+    def partial_contact_ratios(self):
+        """(eps_1, eps_2) = (s_E / p_bt, -s_A / p_bt) (recess, approach)."""
+        pbt = self.base_pitch()
+        return self.s_E() / pbt, -self.s_A() / pbt
+
+    def overlap_ratio(self):
+        """Overlap ratio eps_beta = b sin(beta) / (pi m_n) [-]."""
+        return self.b * jnp.sin(self.beta) / (jnp.pi * self.module_n())
+
+
+def make_gear_pair(
+    r_p1: ArrayLike,
+    z1: ArrayLike,
+    ratio: ArrayLike,
+    face_width: ArrayLike,
+    helix_deg: ArrayLike = 0.0,
+    pressure_angle_deg: ArrayLike = 20.0,
+) -> GearPair:
+    """Build a :class:`GearPair` from SI radii and degrees.
+
+    Args:
+        r_p1: pinion pitch radius [m].
+        z1: pinion teeth [-].
+        ratio: u = z2/z1 [-].
+        face_width: b [m].
+        helix_deg: helix angle [deg] (0 = spur; the paper's table gives 11 deg).
+        pressure_angle_deg: normal pressure angle [deg] (20 deg assumed, loss-models.md 2).
+    """
+    f = lambda x: jnp.asarray(x, dtype=float)  # noqa: E731
+    return GearPair(
+        r_p1=f(r_p1), u=f(ratio), z1=f(z1), b=f(face_width),
+        beta=jnp.deg2rad(f(helix_deg)), alpha_n=jnp.deg2rad(f(pressure_angle_deg)),
+    )
+
+
+# ======================================================================================
+# Parameters
+# ======================================================================================
+class MeshParams(eqx.Module):
+    """Material, surface, lubricant-regression and numerical parameters of the mesh model.
+
+    Attributes:
+        youngs_modulus: E [Pa] (paper: 190 GPa). Both gears steel.
+        poisson: nu_s [-] (paper: 0.3).
+        roughness_um: composite RMS roughness s [um] (Xu's unit) [A: 0.4].
+        b1..b9: Xu et al. 2007 regression coefficients (signed; loss-models.md 3.1).
+        thermal_conductivity: oil k_f [W/(m K)], only for ``rolling_load="thermal"``.
+        n_quadrature: Gauss-Legendre nodes per zone of the path (3 zones) (static).
+        mesh_power: "integrated" (physical: P_sl = avg of sum mu W |u_s|, P_r = avg of
+            F'_r (u1+u2)) or "paper" (as printed: P = <mu> W v_e(pitch), F_r v_e(pitch))
+            -- Discrepancy 2 (static).
+        rolling_load: "load" (printed Q = w/(E' R)) or "thermal" (Q = beta_T eta v_e^2/k_f)
+            (static).
+        load_sharing: "auto" (spur sharing if beta == 0, else uniform helical), "spur"
+            (single/double tooth zones) or "helical" (uniform line load) (static).
+    """
+
+    youngs_modulus: float = 190e9
+    poisson: float = 0.3
+    roughness_um: float = 0.4
+    b1: float = -8.916465
+    b2: float = 1.03303
+    b3: float = 1.036077
+    b4: float = -0.354068
+    b5: float = 2.812084
+    b6: float = -0.100601
+    b7: float = 0.752755
+    b8: float = -0.390958
+    b9: float = 0.620305
+    thermal_conductivity: float = 0.13
+    n_quadrature: int = eqx.field(static=True, default=12)
+    mesh_power: str = eqx.field(static=True, default="integrated")
+    rolling_load: str = eqx.field(static=True, default="load")
+    load_sharing: str = eqx.field(static=True, default="auto")
+
+    def __check_init__(self):
+        if self.mesh_power not in ("integrated", "paper"):
+            raise ValueError(f"mesh_power must be 'integrated' or 'paper', got {self.mesh_power!r}")
+        if self.rolling_load not in ("load", "thermal"):
+            raise ValueError(f"rolling_load must be 'load' or 'thermal', got {self.rolling_load!r}")
+        if self.load_sharing not in ("auto", "spur", "helical"):
+            raise ValueError(
+                f"load_sharing must be 'auto', 'spur' or 'helical', got {self.load_sharing!r}")
+        if int(self.n_quadrature) < 1:
+            raise ValueError("n_quadrature must be >= 1")
+
+    def reduced_modulus(self):
+        """E' = E / (1 - nu_s^2) [Pa] (two identical steels; plane-strain Hertz)."""
+        return self.youngs_modulus / (1.0 - self.poisson**2)
+
+
+# ======================================================================================
+# Small numerical helpers (guards that keep values and gradients finite)
+# ======================================================================================
+def _safe_pos_pow(x, p):
+    """|x|**p with value 0 at x = 0 and a finite (zero) gradient there."""
+    ax = jnp.abs(x)
+    pos = ax > 0
+    safe = jnp.where(pos, ax, 1.0)
+    return jnp.where(pos, safe**p, 0.0)
+
+
+def _gauss_legendre(n: int):
+    x, w = np.polynomial.legendre.leggauss(int(n))
+    return x, w
+
+
+# ======================================================================================
+# Xu friction coefficient
+# ======================================================================================
+def xu_friction_coefficient(
+    p_h_pa: ArrayLike,
+    slide_roll: ArrayLike,
+    v_e: ArrayLike,
+    eta_pas: ArrayLike,
+    r_eff: ArrayLike,
+    params: MeshParams,
+) -> Float[Array, "..."]:
+    """Xu, Kahraman, Anderson, Maddock (2007) EHL sliding friction coefficient mu.
+
+    Equation (loss-models.md 3.1; paper appendix, eq. for F_g,sl / W)::
+
+        mu = exp(f) p_h^b2 |S|^b3 v_e^b6 eta^b7 R^b8
+        f  = b1 + b4 |S| p_h log10(eta) + b5 exp(-|S| p_h log10(eta)) + b9 exp(s)
+
+    in Xu's units: p_h [GPa], v_e [m/s], eta [mPa s], R [m], s [um], log = log10.
+
+    Args (SI; converted inside):
+        p_h_pa: maximum Hertz pressure [Pa] (-> GPa).
+        slide_roll: slide-to-roll ratio S = u_s / v_e [-]; |S| is clamped to >= 1e-6.
+        v_e: entraining speed (u1 + u2)/2 [m/s] (> 0).
+        eta_pas: dynamic viscosity at bulk oil temperature [Pa s] (-> mPa s). The paper
+            writes nu and calls it dynamic; the regression needs eta (loss-models.md 0).
+        r_eff: effective radius of curvature in the normal plane R_n [m].
+        params: :class:`MeshParams` (b1..b9, roughness_um).
+
+    Returns mu [-]; 0 where p_h = 0 or v_e = 0 (values and gradients finite).
+    """
+    p = params
+    ph = jnp.asarray(p_h_pa, dtype=float) * 1e-9
+    s_abs = jnp.maximum(jnp.abs(jnp.asarray(slide_roll, dtype=float)), _S_MIN)
+    eta_m = jnp.maximum(jnp.asarray(eta_pas, dtype=float) * 1e3, 1e-12)
+    log_eta = jnp.log10(eta_m)
+    x = s_abs * ph * log_eta
+    f = p.b1 + p.b4 * x + p.b5 * jnp.exp(-x) + p.b9 * jnp.exp(p.roughness_um)
+    r = jnp.maximum(jnp.asarray(r_eff, dtype=float), 1e-12)
+    return (jnp.exp(f) * _safe_pos_pow(ph, p.b2) * s_abs**p.b3 * _safe_pos_pow(v_e, p.b6)
+            * eta_m**p.b7 * r**p.b8)
+
+
+# ======================================================================================
+# Path of contact: nodes, kinematics per unit speed, load per unit torque
+# ======================================================================================
+def _path_quadrature(pair: GearPair, params: MeshParams):
+    """Nodes s_k and weights ds_k over [s_A, s_E] in three zones, plus spur load shares.
+
+    Zones: [s_A, s_E - p_bt] (double contact), [s_E - p_bt, s_A + p_bt] (single contact),
+    [s_A + p_bt, s_E] (double contact); limits clamped into [s_A, s_E] so that contact
+    ratios outside [1, 2) degrade gracefully (see mesh_sliding_torque_factor).
+    """
+    x, w = _gauss_legendre(params.n_quadrature)
+    s_a, s_e, pbt = pair.s_A(), pair.s_E(), pair.base_pitch()
+    t1 = jnp.clip(s_e - pbt, s_a, s_e)
+    t2 = jnp.clip(s_a + pbt, t1, s_e)
+    lo = jnp.stack([s_a, t1, t2], axis=-1)  # (..., 3)
+    hi = jnp.stack([t1, t2, s_e], axis=-1)
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    s = mid[..., :, None] + half[..., :, None] * x  # (..., 3, n)
+    ds = half[..., :, None] * w  # (..., 3, n)
+    share = jnp.array([0.5, 1.0, 0.5])[:, None] * jnp.ones_like(s)
+    shape = s.shape[:-2] + (3 * x.size,)
+    return s.reshape(shape), ds.reshape(shape), share.reshape(shape)
+
+
+def _unit_path_state(pair: GearPair, params: MeshParams):
+    """Per-node quantities at omega_1 = 1 rad/s and T_1 = 1 N m (loss-models.md 2.3).
+
+    Returns a dict with s, ds, q (normal load per unit path length, N/m per N m of
+    torque, integrating to F_n), w (line load N/m per N m), R_n, u_s, u_r, v_e (per
+    rad/s), the pitch-point v_e and the contact-line density L (m of line per m of path).
+    """
+    s, ds, share = _path_quadrature(pair, params)
+    ex = lambda a: jnp.asarray(a)[..., None]  # noqa: E731  broadcast pair fields over nodes
+    alpha_t, beta_b = ex(pair.alpha_t()), ex(pair.beta_b())
+    r_p1, u, b = ex(pair.r_p1), ex(pair.u), ex(pair.b)
+    r_p2 = r_p1 * u
+    pbt, eps = ex(pair.base_pitch()), ex(pair.contact_ratio())
+    sin_at, cos_bb = jnp.sin(alpha_t), jnp.cos(beta_b)
+
+    rho1 = r_p1 * sin_at + s
+    rho2 = r_p2 * sin_at - s
+    r_n = rho1 * rho2 / (rho1 + rho2) / cos_bb  # normal-plane effective radius
+    w1, w2 = 1.0, 1.0 / u  # rad/s
+    u_s = (w1 + w2) * s  # sliding speed u1 - u2
+    u_r = 2.0 * w1 * r_p1 * sin_at + (w1 - w2) * s  # sum speed u1 + u2
+    v_e = 0.5 * u_r
+    v_e_pitch = pair.r_p1 * jnp.sin(pair.alpha_t())  # at omega_1 = 1 rad/s
+
+    f_n = 1.0 / (ex(pair.r_b1()) * cos_bb)  # normal force per N m of pinion torque
+    q_spur = share * f_n / pbt
+    q_hel = f_n / (eps * pbt) * jnp.ones_like(s)
+    if params.load_sharing == "spur":
+        q = q_spur
+    elif params.load_sharing == "helical":
+        q = q_hel
+    else:
+        q = jnp.where(ex(pair.beta) == 0.0, q_spur, q_hel)
+    # line load: tooth normal force over its contact line b/cos(beta_b)
+    w = q * pbt * cos_bb / b
+    lines = b / (pbt * cos_bb)
+    return dict(s=s, ds=ds, q=q, w=w, r_n=r_n, u_s=u_s, u_r=u_r, v_e=v_e,
+                v_e_pitch=v_e_pitch, lines=lines)
+
+
+def _nonzero_torque(torque):
+    t = jnp.abs(jnp.asarray(torque, dtype=float))
+    nz = t > 0
+    return jnp.where(nz, t, 1.0), nz
+
+
+# ======================================================================================
+# Sliding loss
+# ======================================================================================
+def sliding_speed_exponent(params: MeshParams):
+    """Exponent of omega in the separable sliding loss: 1 + b6 (= 0.899399 for Xu's b6)."""
+    return 1.0 + params.b6
+
+
+def mesh_sliding_torque_factor(
+    pair: GearPair, oil_fluid: Fluid, params: MeshParams, torque_pinion: ArrayLike
+) -> Float[Array, "..."]:
+    """G(T) of the separable sliding loss P_sl = G(T) |omega_1|**(1 + b6) [W/(rad/s)^(1+b6)].
+
+    Model (Xu et al. 2007 mu, Hertz line contact, mesh-cycle average; loss-models.md
+    2.3, 2.4, 3.1, 3.3). Along the path s in [s_A, s_E]:
+    rho1 = r_p1 sin a_t + s, rho2 = r_p2 sin a_t - s, R_n = rho1 rho2/(rho1+rho2)/cos b_b,
+    u_s = (w1 + w2) s, v_e = (u1 + u2)/2, S = u_s/v_e, F_n = |T|/(r_b1 cos b_b),
+    p_h = sqrt(w E'/(2 pi R_n)), E' = E/(1 - nu_s^2).
+    Load: spur sharing (F_n on the single-tooth zone [s_E - p_bt, s_A + p_bt], F_n/2 on
+    the two double zones, per path length 1/p_bt) or uniform helical line load
+    w = F_n cos b_b/(b eps_a) (selected by ``params.load_sharing``). Gauss-Legendre
+    quadrature with ``n_quadrature`` nodes on each of the three zones.
+
+    * ``mesh_power="integrated"``: G = (1/p_bt) int mu W_i |u_s| ds  (helical analogue).
+    * ``mesh_power="paper"`` (as printed, Discrepancy 2): G = <mu> F_n v_e(pitch), with
+      <mu> = (1/F_n)(1/p_bt) int mu W_i ds the load-weighted mesh-cycle mean.
+
+    Both evaluated at omega_1 = 1 rad/s; exact because S, p_h, R_n are speed-independent.
+    Spur sharing is valid for 1 <= eps_alpha < 2 (zone limits are clamped otherwise).
+
+    Args:
+        pair: geometry (SI).
+        oil_fluid: oil state (dynamic viscosity [Pa s] -> mPa s inside).
+        params: :class:`MeshParams`.
+        torque_pinion: pinion torque T_1 [N m]; |T| is used (coast flank = drive flank);
+            G = 0 exactly at T = 0 with a zero gradient.
+    """
+    st = _unit_path_state(pair, params)
+    t_safe, nz = _nonzero_torque(torque_pinion)
+    t_n = t_safe[..., None]
+    e_red = params.reduced_modulus()
+    eta = jnp.asarray(oil_fluid.dynamic_viscosity)[..., None]
+    w = st["w"] * t_n
+    p_h = jnp.sqrt(w * e_red / (2.0 * jnp.pi * st["r_n"]))
+    s_ratio = st["u_s"] / st["v_e"]
+    mu = xu_friction_coefficient(p_h, s_ratio, st["v_e"], eta, st["r_n"], params)
+    q = st["q"] * t_n
+    if params.mesh_power == "integrated":
+        g = jnp.sum(st["ds"] * mu * q * jnp.abs(st["u_s"]), axis=-1)
+    else:
+        g = jnp.sum(st["ds"] * mu * q, axis=-1) * st["v_e_pitch"]
+    return jnp.where(nz, g, 0.0)
+
+
+def mesh_sliding_loss(
+    pair: GearPair, oil_fluid: Fluid, params: MeshParams,
+    torque_pinion: ArrayLike, omega_pinion: ArrayLike,
+) -> Float[Array, "..."]:
+    """Mesh sliding-friction power loss P_sl [W] = G(T) |omega_1|**(1 + b6).
+
+    See :func:`mesh_sliding_torque_factor` for the model (Xu 2007; loss-models.md 3.3,
+    Discrepancy 2 via ``params.mesh_power``). omega_pinion [rad/s] (|omega| used);
+    torque_pinion [N m]. 0 at zero torque or zero speed; never negative.
+    """
+    g = mesh_sliding_torque_factor(pair, oil_fluid, params, torque_pinion)
+    return g * _safe_pos_pow(omega_pinion, sliding_speed_exponent(params))
+
+
+# ======================================================================================
+# Rolling loss
+# ======================================================================================
+def rolling_exponents(params: MeshParams) -> tuple[float, float]:
+    """(torque exponent, speed exponent) of P_r = C |T|^a_T |omega|^a_w.
+
+    "load": (0.0126, 1.658); "thermal": (0, 1.658 + 2*0.0126 = 1.6832).
+    """
+    if params.rolling_load == "load":
+        return _ROLL_Q_EXP, 1.0 + _ROLL_GU_EXP
+    return 0.0, 1.0 + _ROLL_GU_EXP + 2.0 * _ROLL_Q_EXP
+
+
+def mesh_rolling_coefficient(
+    pair: GearPair, oil_fluid: Fluid, params: MeshParams
+) -> Float[Array, "..."]:
+    """C of the separable rolling loss P_r = C |T|**a_T |omega_1|**a_w (rolling_exponents).
+
+    Model (Goksem & Hargreaves 1978 via Xu 2007, as printed in the paper appendix)::
+
+        F'_r = 4.318 (G U)^0.658 Q^0.0126 R_n / alpha     [N per m of contact line]
+        G = alpha E',  U = eta v_e / (E' R_n),  Q = w / (E' R_n)  ("load", printed)
+                                          or Q = beta_T eta v_e^2 / k_f  ("thermal")
+
+    Discrepancy 1: F'_r is per unit length, so it is integrated over the contact lines,
+    L = b/cos(b_b) per tooth, i.e. the mesh average (b/(p_bt cos b_b)) int F'_r ... ds.
+
+    * "integrated": C = (b/(p_bt cos b_b)) int F'_r (u1 + u2) ds (the rolling force acts on
+      both surfaces) [R].
+    * "paper": C = [(b/(p_bt cos b_b)) int F'_r ds] v_e(pitch).
+
+    Evaluated at T_1 = 1 N m, omega_1 = 1 rad/s (exact by the power laws above).
+
+    Args:
+        pair: geometry (SI); oil_fluid: eta [Pa s], alpha [1/Pa], beta_T [1/K];
+        params: :class:`MeshParams` (E', k_f [W/(m K)], options).
+    """
+    st = _unit_path_state(pair, params)
+    e_red = params.reduced_modulus()
+    eta = jnp.asarray(oil_fluid.dynamic_viscosity)[..., None]
+    alpha = jnp.maximum(jnp.asarray(oil_fluid.pressure_viscosity), 1e-12)[..., None]
+    r_n, v_e = st["r_n"], st["v_e"]
+    gu = alpha * eta * v_e / r_n  # (alpha E') * (eta v_e / (E' R_n))
+    if params.rolling_load == "load":
+        q_par = st["w"] / (e_red * r_n)
+    else:
+        beta_t = jnp.asarray(oil_fluid.beta_t)[..., None]
+        q_par = beta_t * eta * v_e**2 / params.thermal_conductivity
+    f_r = (_ROLL_PREFACTOR * _safe_pos_pow(gu, _ROLL_GU_EXP) * _safe_pos_pow(q_par, _ROLL_Q_EXP)
+           * r_n / alpha)
+    if params.mesh_power == "integrated":
+        return jnp.sum(st["ds"] * st["lines"] * f_r * st["u_r"], axis=-1)
+    return jnp.sum(st["ds"] * st["lines"] * f_r, axis=-1) * st["v_e_pitch"]
+
+
+def mesh_rolling_loss(
+    pair: GearPair, oil_fluid: Fluid, params: MeshParams,
+    torque_pinion: ArrayLike, omega_pinion: ArrayLike,
+) -> Float[Array, "..."]:
+    """Mesh rolling (EHL pumping) power loss P_r [W] = C |T|**a_T |omega|**a_w.
+
+    See :func:`mesh_rolling_coefficient` (Xu 2007 / Goksem-Hargreaves; Discrepancy 1).
+    torque_pinion [N m], omega_pinion [rad/s]. Exactly 0 at T = 0 (no contact, also with
+    the "thermal" Q) or omega = 0; gradients finite (zero) there.
+    """
+    a_t, a_w = rolling_exponents(params)
+    c = mesh_rolling_coefficient(pair, oil_fluid, params)
+    t_safe, nz = _nonzero_torque(torque_pinion)
+    t_fac = jnp.where(nz, t_safe**a_t, 0.0)
+    return c * t_fac * _safe_pos_pow(omega_pinion, a_w)
+
+
+def mesh_efficiency(
+    pair: GearPair, oil_fluid: Fluid, params: MeshParams,
+    torque_pinion: ArrayLike, omega_pinion: ArrayLike,
+) -> Float[Array, "..."]:
+    """Mesh efficiency 1 - (P_sl + P_r)/(|T_1| |omega_1|) [-] (friction only, no spin losses).
+
+    Returns 1 where the transmitted power is 0.
+    """
+    p_loss = (mesh_sliding_loss(pair, oil_fluid, params, torque_pinion, omega_pinion)
+              + mesh_rolling_loss(pair, oil_fluid, params, torque_pinion, omega_pinion))
+    p_in = jnp.abs(jnp.asarray(torque_pinion, dtype=float)) * jnp.abs(
+        jnp.asarray(omega_pinion, dtype=float))
+    pos = p_in > 0
+    return jnp.where(pos, 1.0 - p_loss / jnp.where(pos, p_in, 1.0), 1.0)
+
+
+def mesh_path_profile(
+    pair: GearPair, oil_fluid: Fluid, params: MeshParams,
+    torque_pinion: ArrayLike, omega_pinion: ArrayLike,
+) -> dict[str, Float[Array, "... n"]]:
+    """Diagnostic: quantities at the quadrature nodes along the path (one pair).
+
+    Returns s [m], line load w [N/m], p_h [Pa], R_n [m], S [-], v_e [m/s], u_s [m/s], mu [-].
+    """
+    st = _unit_path_state(pair, params)
+    om = jnp.abs(jnp.asarray(omega_pinion, dtype=float))[..., None]
+    t = jnp.abs(jnp.asarray(torque_pinion, dtype=float))[..., None]
+    w = st["w"] * t
+    p_h = jnp.sqrt(w * params.reduced_modulus() / (2.0 * jnp.pi * st["r_n"]))
+    v_e, u_s = st["v_e"] * om, st["u_s"] * om
+    s_ratio = st["u_s"] / st["v_e"]
+    eta = jnp.asarray(oil_fluid.dynamic_viscosity)[..., None]
+    mu = xu_friction_coefficient(p_h, s_ratio, v_e, eta, st["r_n"], params)
+    return dict(s=st["s"], w=w, p_h=p_h, r_n=st["r_n"], slide_roll=s_ratio, v_e=v_e,
+                u_s=u_s, mu=mu)

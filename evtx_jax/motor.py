@@ -1,0 +1,154 @@
+"""Electric motor: quasi-static loss map, torque envelope, regenerative rule.
+
+The map is the 2012 Nissan Leaf motor + inverter of ORNL's benchmarking, digitised
+(``evtx_jax/data/em/PROVENANCE.md``): losses on a uniform 100 rpm x 5 N m grid. The
+paper's E_ac is at the motor's *electrical input*, so the objective uses the motor-only
+loss ``p_loss_motor_w``; the inverter loss is kept for the battery-energy option.
+
+Quasi-static map (paper eq. ``eq:em_effmap``), written with the loss instead of the
+efficiency (identical where eta is defined, and well-posed at zero speed or torque)::
+
+    P_ac = P_m + P_loss,m(omega_m, T_m)          (P_m >= 0: P_m / eta_m; P_m < 0: eta_m P_m)
+
+Interpolation is bilinear on the uniform grid: exact at the nodes, continuous. Lookups
+clip the torque to the map's range (the map holds edge copies outside its envelope).
+
+Scaling (``map_scaling``): the measured map reaches 280 N m, Table 1 says 287 N m. With
+``"linear"`` (default) the map is scaled to the configured ``max_torque``:
+T' = k T, P_loss' = k P_loss with k = max_torque / 280 N m, so the efficiency at (omega,
+k T) is the measured one at (omega, T) (the usual linear torque scaling of a machine
+whose active length grows by k). ``"none"`` uses the measured map as it is.
+
+Envelope: T_env(omega) = min(T_max, P_max / omega) for omega <= omega_max, the same for
+generating (README of the data). Outside it the motor cannot follow the demand: the
+caller gives that step an infinite cost.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
+
+from .units import RPM_TO_RADS
+
+__all__ = ["Motor", "load_leaf_motor", "bilinear_uniform"]
+
+_MAP_TORQUE_MAX_NM = 280.0
+
+
+def bilinear_uniform(table, x0, dx, y0, dy, x, y):
+    """Bilinear interpolation on a uniform grid ``table[i, j]`` at (x0 + i dx, y0 + j dy).
+
+    Exact at the nodes, continuous; arguments outside the grid are clamped to its edge.
+    """
+    nx, ny = table.shape
+    fx = jnp.clip((x - x0) / dx, 0.0, nx - 1.0)
+    fy = jnp.clip((y - y0) / dy, 0.0, ny - 1.0)
+    ix = jnp.clip(jnp.floor(fx).astype(jnp.int32), 0, nx - 2)
+    iy = jnp.clip(jnp.floor(fy).astype(jnp.int32), 0, ny - 2)
+    tx = fx - ix
+    ty = fy - iy
+    q00 = table[ix, iy]
+    q10 = table[ix + 1, iy]
+    q01 = table[ix, iy + 1]
+    q11 = table[ix + 1, iy + 1]
+    return (q00 * (1 - tx) * (1 - ty) + q10 * tx * (1 - ty)
+            + q01 * (1 - tx) * ty + q11 * tx * ty)
+
+
+class Motor(eqx.Module):
+    """Motor loss map and envelope (SI inside).
+
+    Attributes:
+        loss_motor: motor-only loss [W] on the grid, shape ``(n_speed, n_torque)``.
+        loss_inverter: inverter loss [W] on the same grid.
+        speed0, dspeed: first node and step of the speed axis [rad/s].
+        torque0, dtorque: first node and step of the torque axis [N m].
+        max_torque: T_m,max [N m]; max_power: P_m,max [W]; max_speed: omega_m,max [rad/s].
+        inverter_efficiency, battery_efficiency: fixed efficiencies for battery energy.
+        inverter_model: ``"fixed"`` or ``"map"`` (static).
+    """
+
+    loss_motor: Float[Array, "ns nt"]
+    loss_inverter: Float[Array, "ns nt"]
+    speed0: float = eqx.field(static=True)
+    dspeed: float = eqx.field(static=True)
+    torque0: float = eqx.field(static=True)
+    dtorque: float = eqx.field(static=True)
+    max_torque: Float[Array, ""]
+    max_power: Float[Array, ""]
+    max_speed: Float[Array, ""]
+    inverter_efficiency: Float[Array, ""]
+    battery_efficiency: Float[Array, ""]
+    inverter_model: str = eqx.field(static=True, default="fixed")
+
+    def envelope(self, omega):
+        """T_env(omega) = min(T_max, P_max/omega) [N m]; 0 beyond omega_max."""
+        w = jnp.maximum(omega, 1e-9)
+        t = jnp.minimum(self.max_torque, self.max_power / w)
+        return jnp.where(omega <= self.max_speed, t, 0.0)
+
+    def loss(self, omega, torque):
+        """Motor-only loss P_loss,m [W] at (omega [rad/s], torque [N m])."""
+        return bilinear_uniform(self.loss_motor, self.speed0, self.dspeed, self.torque0,
+                                self.dtorque, jnp.abs(omega), torque)
+
+    def electrical_power(self, omega, torque):
+        """P_ac = P_m + P_loss,m [W] (paper eq. em_effmap, loss form)."""
+        return omega * torque + self.loss(omega, torque)
+
+    def dc_power(self, omega, torque):
+        """P_dc at the inverter's DC side [W]: fixed eta_inv (default) or the map."""
+        p_ac = self.electrical_power(omega, torque)
+        if self.inverter_model == "map":
+            return p_ac + bilinear_uniform(self.loss_inverter, self.speed0, self.dspeed,
+                                           self.torque0, self.dtorque, jnp.abs(omega), torque)
+        eta = self.inverter_efficiency
+        return jnp.where(p_ac >= 0, p_ac / eta, p_ac * eta)
+
+    def battery_power(self, omega, torque):
+        """Chemical power drawn from the battery [W], fixed eta_batt both ways."""
+        p_dc = self.dc_power(omega, torque)
+        eta = self.battery_efficiency
+        return jnp.where(p_dc >= 0, p_dc / eta, p_dc * eta)
+
+
+def load_leaf_motor(max_torque_nm=287.0, max_power_kw=80.0, max_speed_rpm=10000.0,
+                    map_scaling="linear", inverter_efficiency=0.95,
+                    battery_efficiency=0.975, inverter_model="fixed") -> Motor:
+    """The 2012 Leaf map, scaled to ``max_torque_nm`` (see module docstring)."""
+    for name, val in (("max_torque_nm", max_torque_nm), ("max_power_kw", max_power_kw),
+                      ("max_speed_rpm", max_speed_rpm)):
+        if not float(val) > 0:
+            raise ValueError(f"motor.{name} must be > 0, got {val}")
+    for name, val in (("inverter_efficiency", inverter_efficiency),
+                      ("battery_efficiency", battery_efficiency)):
+        if not 0 < float(val) <= 1:
+            raise ValueError(f"motor.{name} must be in (0, 1], got {val}")
+    if map_scaling not in ("linear", "none"):
+        raise ValueError(f"motor.map_scaling must be 'linear' or 'none', got {map_scaling!r}")
+    if inverter_model not in ("fixed", "map"):
+        raise ValueError(f"motor.inverter_model must be 'fixed' or 'map', got {inverter_model!r}")
+    ref = resources.files("evtx_jax") / "data" / "em" / "leaf_em_map.npz"
+    with ref.open("rb") as fh:
+        d = np.load(fh)
+        speed = d["speed_rpm"] * RPM_TO_RADS
+        torque = d["torque_nm"].astype(np.float64)
+        lm = d["p_loss_motor_w"].astype(np.float64)
+        li = d["p_loss_inverter_w"].astype(np.float64)
+    k = float(max_torque_nm) / _MAP_TORQUE_MAX_NM if map_scaling == "linear" else 1.0
+    return Motor(
+        loss_motor=jnp.asarray(lm * k), loss_inverter=jnp.asarray(li * k),
+        speed0=float(speed[0]), dspeed=float(speed[1] - speed[0]),
+        torque0=float(torque[0] * k), dtorque=float((torque[1] - torque[0]) * k),
+        max_torque=jnp.asarray(float(max_torque_nm)),
+        max_power=jnp.asarray(float(max_power_kw) * 1e3),
+        max_speed=jnp.asarray(float(max_speed_rpm) * RPM_TO_RADS),
+        inverter_efficiency=jnp.asarray(float(inverter_efficiency)),
+        battery_efficiency=jnp.asarray(float(battery_efficiency)),
+        inverter_model=inverter_model,
+    )

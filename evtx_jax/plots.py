@@ -1,0 +1,173 @@
+"""Figures: motor (and gearbox) efficiency maps with operating points, the energy over
+the design space, the shift trajectory. Matplotlib with the Agg backend; every figure
+carries a caption in its PNG metadata (``Description``) and in its title."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .units import J_TO_KWH, RADS_TO_RPM  # noqa: E402
+
+__all__ = ["motor_map_figure", "design_space_figure", "shift_trajectory_figure",
+           "sweep_figures", "design_figures", "save"]
+
+
+def save(fig, path: Path, caption: str) -> Path:
+    fig.savefig(path, dpi=130, bbox_inches="tight", metadata={"Description": caption,
+                                                               "Title": caption})
+    plt.close(fig)
+    return path
+
+
+def _motor_grid(motor, n_w=160, n_t=140):
+    import jax.numpy as jnp
+
+    w = np.linspace(1.0, float(motor.max_speed), n_w)
+    tmax = float(motor.max_torque)
+    t = np.linspace(-tmax, tmax, n_t)
+    W, T = np.meshgrid(w, t, indexing="ij")
+    loss = np.asarray(motor.loss(jnp.asarray(W), jnp.asarray(T)))
+    p = W * T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eta = np.where(p >= 0, p / (p + loss), (-p - loss) / (-p))
+    env = np.asarray(motor.envelope(jnp.asarray(w)))
+    eta = np.where(np.abs(T) <= env[:, None], eta, np.nan)
+    eta = np.where(np.abs(T) < 1e-9, np.nan, eta)
+    return w, t, W, T, np.clip(eta, 0, 1), env
+
+
+def motor_map_figure(ax, motor, omega=None, torque=None, gear=None, title="Motor efficiency"):
+    w, t, W, T, eta, env = _motor_grid(motor)
+    levels = [0.70, 0.75, 0.80, 0.85, 0.88, 0.90, 0.92, 0.94, 0.95, 0.96, 0.97, 0.98]
+    cs = ax.contourf(W * RADS_TO_RPM, T, eta * 100, levels=np.array(levels) * 100,
+                     cmap="viridis", extend="min")
+    ax.plot(w * RADS_TO_RPM, env, "k-", lw=1.2)
+    ax.plot(w * RADS_TO_RPM, -env, "k-", lw=1.2)
+    if omega is not None:
+        om = np.asarray(omega) * RADS_TO_RPM
+        tq = np.asarray(torque)
+        if gear is None or np.max(gear) == np.min(gear):
+            ax.scatter(om, tq, s=3, c="red", alpha=0.5, label="operating points")
+        else:
+            for g, col in zip(range(int(np.max(gear)) + 1), ["red", "orange", "white", "cyan"]):
+                m = np.asarray(gear) == g
+                ax.scatter(om[m], tq[m], s=3, c=col, alpha=0.6, label=f"gear {g + 1}")
+        ax.legend(loc="upper right", fontsize=7, markerscale=3)
+    ax.set_xlabel("motor speed [rpm]")
+    ax.set_ylabel("motor torque [N m]")
+    ax.set_title(title, fontsize=9)
+    return cs
+
+
+def design_space_figure(problem, designs, r, feasible, best, space):
+    nt = problem.pinion_teeth
+    n = problem.n_gears
+    e = r["energy"] * J_TO_KWH
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    if n == 1:
+        x, y = designs[feasible, 0] / nt, designs[feasible, -1] / nt
+        sc = ax.scatter(x, y, c=e[feasible], s=14, cmap="viridis_r", marker="s")
+        g = np.linspace(1, 5, 200)
+        if space.grade_min_product > 0:
+            ax.plot(g, space.grade_min_product / nt ** 2 / g, "k-", lw=1.2,
+                    label=f"gradeability ({space.grade_rule})")
+        ax.plot(g, space.top_speed_max_product / nt ** 2 / g, "k--", lw=1.0, label="top speed")
+        ax.plot(best[0] / nt, best[-1] / nt, "r*", ms=14, label="optimum")
+        ax.set_xlabel(r"first-gear ratio $\gamma_1$ [-]")
+        ax.set_ylabel(r"final-drive ratio $\gamma_{fd}$ [-]")
+        ax.set_xlim(1, 5)
+        ax.set_ylim(1, 5)
+    else:
+        # for each (gamma_1, gamma_2): the best final drive
+        key = designs[:, 0] * 1000 + designs[:, 1]
+        ee = np.where(feasible, e, np.inf)
+        order = np.lexsort((ee, key))
+        k_sorted = key[order]
+        first = np.ones_like(k_sorted, dtype=bool)
+        first[1:] = k_sorted[1:] != k_sorted[:-1]
+        idx = order[first]
+        idx = idx[np.isfinite(ee[idx])]
+        sc = ax.scatter(designs[idx, 0] / nt, designs[idx, 1] / nt, c=ee[idx], s=10,
+                        cmap="viridis_r", marker="s")
+        ax.plot(best[0] / nt, best[1] / nt, "r*", ms=14, label="optimum")
+        ax.set_xlabel(r"first-gear ratio $\gamma_1$ [-]")
+        ax.set_ylabel(r"second-gear ratio $\gamma_2$ [-]")
+    cb = fig.colorbar(sc, ax=ax)
+    cb.set_label(r"$E_{ac}$ over the cycle [kWh]" + ("" if n == 1 else " (best final drive)"))
+    ax.legend(fontsize=8, loc="upper right")
+    cap = (f"Energy over the {problem.cycle.name.upper()} for every feasible design "
+           f"({int(feasible.sum())} designs); optimum {'/'.join(str(int(k)) for k in best)} "
+           f"over {nt}")
+    ax.set_title(cap, fontsize=8)
+    return fig, cap
+
+
+def shift_trajectory_figure(problem, ts):
+    t = np.asarray(ts.time)
+    v = np.asarray(ts.speed) * 3.6
+    g = np.asarray(ts.gear) + 1
+    fig, ax = plt.subplots(2, 1, figsize=(9, 4.6), sharex=True,
+                           gridspec_kw={"height_ratios": [3, 1]})
+    ax[0].plot(t, v, "k-", lw=0.8)
+    for gi, col in zip(range(1, problem.n_gears + 1), ["tab:red", "tab:blue", "tab:green", "tab:purple"]):
+        m = g == gi
+        ax[0].fill_between(t, 0, v, where=m, color=col, alpha=0.35, step="post", label=f"gear {gi}")
+    ax[0].set_ylabel("speed [km/h]")
+    ax[0].legend(fontsize=8, loc="upper left")
+    ax[1].step(t, g, where="post", color="k", lw=0.8)
+    ax[1].set_yticks(range(1, problem.n_gears + 1))
+    ax[1].set_ylabel("gear")
+    ax[1].set_xlabel("time [s]")
+    n_sh = int(np.sum(g[1:] != g[:-1]))
+    cap = f"Optimal shift trajectory over the {problem.cycle.name.upper()} ({n_sh} shifts)"
+    ax[0].set_title(cap, fontsize=9)
+    return fig, cap
+
+
+def _operating_points_figure(problem, teeth, ts, extra_gearbox=True):
+    from . import gearbox_maps
+
+    n = problem.n_gears
+    has_gb = extra_gearbox and gearbox_maps.supports(problem.gearbox)
+    ncol = (n if has_gb else 0) + 1
+    fig, axes = plt.subplots(1, ncol, figsize=(5.2 * ncol, 4.2), squeeze=False)
+    axes = axes[0]
+    om, tq, g = np.asarray(ts.omega_m), np.asarray(ts.torque_m), np.asarray(ts.gear)
+    moving = om > 1e-3
+    if has_gb:
+        for j in range(n):
+            m = moving & (g == j)
+            cs = gearbox_maps.gearbox_map_axes(axes[j], problem, teeth, j, om[m], tq[m])
+        fig.colorbar(cs, ax=list(axes[:n]), shrink=0.85).set_label("gearbox efficiency [%]")
+    cs = motor_map_figure(axes[-1], problem.motor, om[moving], tq[moving], g[moving] if n > 1 else None,
+                          title="Motor efficiency [%] with the operating points")
+    fig.colorbar(cs, ax=axes[-1], shrink=0.85).set_label("motor efficiency [%]")
+    nt = problem.pinion_teeth
+    name = " x ".join(f"{k}/{nt}" for k in teeth[:-1]) + f", fd {teeth[-1]}/{nt}"
+    cap = (f"Efficiency maps ({'gearbox per gear and ' if has_gb else ''}motor) of design "
+           f"{name} with the {problem.cycle.name.upper()} operating points")
+    fig.suptitle(cap, fontsize=9)
+    return fig, cap
+
+
+def design_figures(out: Path, problem, cfg, teeth, ts) -> list[Path]:
+    files = []
+    fig, cap = _operating_points_figure(problem, teeth, ts)
+    files.append(save(fig, out / "efficiency_maps.png", cap))
+    if problem.n_gears > 1:
+        fig, cap = shift_trajectory_figure(problem, ts)
+        files.append(save(fig, out / "shift_trajectory.png", cap))
+    return files
+
+
+def sweep_figures(out: Path, problem, cfg, designs, r, feasible, best, ts, space) -> list[Path]:
+    files = design_figures(out, problem, cfg, np.asarray(best), ts)
+    fig, cap = design_space_figure(problem, designs, r, feasible, best, space)
+    files.append(save(fig, out / "design_space.png", cap))
+    return files
