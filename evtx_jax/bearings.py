@@ -80,6 +80,10 @@ _SERIES = {"62": (3.9e-7, 1.7, 3.23e-3, 36.5), "63": (3.7e-7, 1.7, 2.84e-3, 92.8
 SKF_62_SERIES = tuple(row[0] for row in _TABLE)
 
 
+def _arr(x):
+    return jnp.asarray(x, dtype=float)
+
+
 def _spow(x, p):
     """x**p for x >= 0 with value 0 and a finite gradient at x = 0 (double-where guard)."""
     pos = x > 0
@@ -189,12 +193,12 @@ class BearingParams(eqx.Module):
             Discrepancy 4 in the module docstring.
     """
 
-    K_rs: jax.Array = eqx.field(default_factory=lambda: jnp.asarray(3e-8))
-    K_z: jax.Array = eqx.field(default_factory=lambda: jnp.asarray(3.1))
-    mu_bl: jax.Array = eqx.field(default_factory=lambda: jnp.asarray(0.12))
-    mu_EHL: jax.Array = eqx.field(default_factory=lambda: jnp.asarray(0.05))
-    oil_level: jax.Array = eqx.field(default_factory=lambda: jnp.asarray(0.0))
-    drag_eps: jax.Array = eqx.field(default_factory=lambda: jnp.asarray(DRAG_EPS))
+    K_rs: jax.Array = eqx.field(converter=_arr, default_factory=lambda: jnp.asarray(3e-8))
+    K_z: jax.Array = eqx.field(converter=_arr, default_factory=lambda: jnp.asarray(3.1))
+    mu_bl: jax.Array = eqx.field(converter=_arr, default_factory=lambda: jnp.asarray(0.12))
+    mu_EHL: jax.Array = eqx.field(converter=_arr, default_factory=lambda: jnp.asarray(0.05))
+    oil_level: jax.Array = eqx.field(converter=_arr, default_factory=lambda: jnp.asarray(0.0))
+    drag_eps: jax.Array = eqx.field(converter=_arr, default_factory=lambda: jnp.asarray(DRAG_EPS))
     drag_exponent: str = eqx.field(static=True, default="physical")
 
     def __check_init__(self):

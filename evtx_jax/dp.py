@@ -219,6 +219,7 @@ def _finish(cost, gears, value):
     )
 
 
+@eqx.filter_jit
 def solve(
     stage_cost: Float[ArrayLike, "T N"],
     shift_cost: Float[ArrayLike, "T N N"],
@@ -239,7 +240,11 @@ def solve(
 
     Returns:
         :class:`DPSolution`. Vmappable over designs: ``jax.vmap(solve)(stage, shift)``
-        (``initial_gear`` and the keywords are then closed over or static).
+        (``initial_gear`` may be batched too, as an int array).
+
+    Wrapped in ``eqx.filter_jit``: arrays are traced, Python ints / None / bools are
+    static (a Python-int ``initial_gear`` compiles once per value; pass an int array to
+    share one compilation).
 
     The backward scan runs over t = T-2 .. 0 with carry V_{t+1} (N,) and emits the
     argmin policy[t, i] (next gear x_{t+1} given x_t = i) as int8 (N <= 127); the forward
@@ -277,6 +282,7 @@ def _minplus(a: Array, b: Array) -> Array:
     return jnp.min(a[..., :, :, None] + b[..., None, :, :], axis=-2)
 
 
+@eqx.filter_jit
 def solve_associative(
     stage_cost: Float[ArrayLike, "T N"],
     shift_cost: Float[ArrayLike, "T N N"],

@@ -217,7 +217,8 @@ class MeshParams(eqx.Module):
         roughness_um: composite RMS roughness s [um] (Xu's unit) [A: 0.4].
         b1..b9: Xu et al. 2007 regression coefficients (signed; loss-models.md 3.1).
         thermal_conductivity: oil k_f [W/(m K)], only for ``rolling_load="thermal"``.
-        n_quadrature: Gauss-Legendre nodes per zone of the path (3 zones) (static).
+        n_quadrature: Gauss-Legendre nodes per sub-interval of the path (4 sub-intervals:
+            the zone limits and the pitch point cut it) (static).
         mesh_power: "integrated" (physical: P_sl = avg of sum mu W |u_s|, P_r = avg of
             F'_r (u1+u2)) or "paper" (as printed: P = <mu> W v_e(pitch), F_r v_e(pitch))
             -- Discrepancy 2 (static).
@@ -324,23 +325,29 @@ def xu_friction_coefficient(
 # Path of contact: nodes, kinematics per unit speed, load per unit torque
 # ======================================================================================
 def _path_quadrature(pair: GearPair, params: MeshParams):
-    """Nodes s_k and weights ds_k over [s_A, s_E] in three zones, plus spur load shares.
+    """Nodes s_k and weights ds_k over [s_A, s_E], plus the spur load share at each node.
 
-    Zones: [s_A, s_E - p_bt] (double contact), [s_E - p_bt, s_A + p_bt] (single contact),
-    [s_A + p_bt, s_E] (double contact); limits clamped into [s_A, s_E] so that contact
-    ratios outside [1, 2) degrade gracefully (see mesh_sliding_torque_factor).
+    The path is cut at the zone limits t1 = s_E - p_bt and t2 = s_A + p_bt (start/end of
+    the single-tooth zone) and at the pitch point s = 0 (where |u_s|, |S| have a kink), so
+    every one of the 4 sub-intervals carries a smooth integrand and gets ``n_quadrature``
+    Gauss-Legendre nodes; the limits enter differentiably (sorted, no masks). Spur share:
+    1 on [t1, t2] (single contact), 1/2 elsewhere (double contact). Limits are clamped into
+    [s_A, s_E], so contact ratios outside [1, 2) degrade gracefully.
     """
     x, w = _gauss_legendre(params.n_quadrature)
     s_a, s_e, pbt = pair.s_A(), pair.s_E(), pair.base_pitch()
     t1 = jnp.clip(s_e - pbt, s_a, s_e)
     t2 = jnp.clip(s_a + pbt, t1, s_e)
-    lo = jnp.stack([s_a, t1, t2], axis=-1)  # (..., 3)
-    hi = jnp.stack([t1, t2, s_e], axis=-1)
+    pitch = jnp.clip(jnp.zeros_like(s_a), s_a, s_e)
+    pts = jnp.sort(jnp.stack([s_a, t1, t2, pitch, s_e], axis=-1), axis=-1)  # (..., 5)
+    lo, hi = pts[..., :-1], pts[..., 1:]
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-    s = mid[..., :, None] + half[..., :, None] * x  # (..., 3, n)
-    ds = half[..., :, None] * w  # (..., 3, n)
-    share = jnp.array([0.5, 1.0, 0.5])[:, None] * jnp.ones_like(s)
-    shape = s.shape[:-2] + (3 * x.size,)
+    single = (mid > t1[..., None]) & (mid < t2[..., None])
+    share = jnp.where(single, 1.0, 0.5)  # (..., 4)
+    s = mid[..., :, None] + half[..., :, None] * x  # (..., 4, n)
+    ds = half[..., :, None] * w
+    share = share[..., :, None] * jnp.ones_like(s)
+    shape = s.shape[:-2] + (4 * x.size,)
     return s.reshape(shape), ds.reshape(shape), share.reshape(shape)
 
 
@@ -411,7 +418,8 @@ def mesh_sliding_torque_factor(
     Load: spur sharing (F_n on the single-tooth zone [s_E - p_bt, s_A + p_bt], F_n/2 on
     the two double zones, per path length 1/p_bt) or uniform helical line load
     w = F_n cos b_b/(b eps_a) (selected by ``params.load_sharing``). Gauss-Legendre
-    quadrature with ``n_quadrature`` nodes on each of the three zones.
+    quadrature with ``n_quadrature`` nodes on each of the 4 sub-intervals (zones, split at
+    the pitch point).
 
     * ``mesh_power="integrated"``: G = (1/p_bt) int mu W_i |u_s| ds  (helical analogue).
     * ``mesh_power="paper"`` (as printed, Discrepancy 2): G = <mu> F_n v_e(pitch), with

@@ -79,7 +79,9 @@ SIGMA_S_PAPER = 2e-2 * (2.0 / (5.0 * math.pi)) ** (1.0 / 3.0)  # 1.00616e-2 (pap
 
 
 def _f(x):
-    return eqx.field(default_factory=lambda: jnp.asarray(x, dtype=float))
+    # converter: floats given by the user become arrays (pytree leaves, not static under jit)
+    return eqx.field(converter=lambda v: jnp.asarray(v, dtype=float),
+                     default_factory=lambda: jnp.asarray(x, dtype=float))
 
 
 class LayoutParams(eqx.Module):

@@ -33,7 +33,9 @@ __all__ = ["SynchronizerParams", "synchronizer_diameter", "synchronizer_sigma",
 
 
 def _f(x):
-    return eqx.field(default_factory=lambda: jnp.asarray(x, dtype=float))
+    # converter: floats given by the user become arrays (pytree leaves, not static under jit)
+    return eqx.field(converter=lambda v: jnp.asarray(v, dtype=float),
+                     default_factory=lambda: jnp.asarray(x, dtype=float))
 
 
 class SynchronizerParams(eqx.Module):

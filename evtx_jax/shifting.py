@@ -1,0 +1,257 @@
+"""Shift energy of the two-gear transmission (paper, Section "Shifting"; loss-models.md §7).
+
+Actuators (paper eq. (a)), c in {cl, syn}::
+
+    E_a,c = 2 F_a,c h_a,c / eta_a,c,      h_a,syn = b_syn / 2.
+
+Clutch slip during engagement (paper eq. (cl_engage), after Park 2021)::
+
+    omega_sl(t) = d_omega0 exp(-zeta t),
+
+matched down to the tolerance omega_sl <= 1 rad/s within the shift time t_sh. The paper
+gives no zeta; the consistent choice (loss-models.md §7, [A]) is
+
+    zeta = ln(d_omega0 / omega_tol) / t_sh     if d_omega0 > omega_tol,
+
+and no slip phase at all when d_omega0 <= omega_tol (``zeta_mode="match_tolerance"``).
+``zeta_mode="fixed"`` uses a configured zeta instead (same no-slip rule below omega_tol).
+
+Shift energy (paper, unnumbered equation after (cl_engage))::
+
+    dE_sh = int_0^t_sh ((J1 + J2) T_m + J1 J2 zeta omega_sl) omega_sl / (J1 + J2) dt
+            + E_a,cl + E_a,syn
+
+with T_m constant over the shift this integrates to the closed form used here::
+
+    dE_sh = T_m d_omega0 (1 - e^{-zeta t_sh}) / zeta
+            + 1/2 J_eq d_omega0^2 (1 - e^{-2 zeta t_sh}) + E_a,cl + E_a,syn,
+    J_eq  = J1 J2 / (J1 + J2).
+
+The first term is the friction work of carrying the motor torque across the slipping
+clutch, the second the familiar 1/2 J_eq d_omega^2 slip loss. With the matched zeta,
+e^{-zeta t_sh} = omega_tol / d_omega0, so the first term tends to T_m omega_tol t_sh (not 0)
+as d_omega0 -> omega_tol from above: the "no slip below omega_tol" rule makes the shift
+energy jump by up to |T_m| omega_tol t_sh at d_omega0 = omega_tol (<= 144 J at 287 N m).
+
+``torque_sign="absolute"`` (default) uses |T_m| in the first term: it is a dissipation and
+cannot be negative. ``"as_printed"`` keeps the signed T_m (negative when braking, so the
+"loss" can be negative).
+
+Units: SI throughout (rad/s, N m, kg m^2, s, N, m, J).
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, ArrayLike, Float
+
+from .dp import transition_mask
+
+__all__ = [
+    "ShiftParams",
+    "actuator_energy",
+    "shift_actuation_energy",
+    "equivalent_inertia",
+    "slip_rate",
+    "slip_energy",
+    "shift_energy",
+    "shift_cost_matrix",
+]
+
+_ZETA_MODES = ("match_tolerance", "fixed")
+_TORQUE_SIGNS = ("absolute", "as_printed")
+
+
+class ShiftParams(eqx.Module):
+    """Parameters of the shift model (paper Table 2 where given; [A] = assumption).
+
+    Attributes:
+        t_sh: shift duration t_sh [s] (Table 2: 0.5).
+        slip_tolerance: omega_tol, slip speed at which the plates count as matched
+            [rad/s] (paper text: 1 rad/s). Must be > 0 for ``"match_tolerance"``.
+        zeta_fixed: engagement rate zeta [1/s] used when ``zeta_mode == "fixed"`` [A]
+            (must be >= 0).
+        h_a_cl: clutch actuation distance h_a,cl [m] (Table 2: 4 mm).
+        f_a_syn: synchronizer actuation force F_a,syn [N] (Table 2: 300 N).
+        eta_a: actuator efficiency eta_a,c [-] (Table 2: 0.8), both actuators.
+        zeta_mode: static, ``"match_tolerance"`` (zeta = ln(d_omega0/omega_tol)/t_sh) or
+            ``"fixed"``.
+        torque_sign: static, ``"absolute"`` (|T_m|) or ``"as_printed"`` (signed T_m).
+    """
+
+    t_sh: Float[ArrayLike, ""] = 0.5
+    slip_tolerance: Float[ArrayLike, ""] = 1.0
+    zeta_fixed: Float[ArrayLike, ""] = 10.0
+    h_a_cl: Float[ArrayLike, ""] = 4e-3
+    f_a_syn: Float[ArrayLike, ""] = 300.0
+    eta_a: Float[ArrayLike, ""] = 0.8
+    zeta_mode: str = eqx.field(static=True, default="match_tolerance")
+    torque_sign: str = eqx.field(static=True, default="absolute")
+
+    def __check_init__(self):
+        if self.zeta_mode not in _ZETA_MODES:
+            raise ValueError(f"zeta_mode must be one of {_ZETA_MODES}, got {self.zeta_mode!r}")
+        if self.torque_sign not in _TORQUE_SIGNS:
+            raise ValueError(
+                f"torque_sign must be one of {_TORQUE_SIGNS}, got {self.torque_sign!r}")
+
+
+def actuator_energy(
+    force: Float[ArrayLike, "*s"],
+    distance: Float[ArrayLike, "*s"],
+    efficiency: Float[ArrayLike, "*s"] = 0.8,
+) -> Float[Array, "*s"]:
+    """E_a,c = 2 F_a,c h_a,c / eta_a,c [J] (paper eq. (a)): engage and release strokes."""
+    return 2.0 * jnp.asarray(force) * jnp.asarray(distance) / jnp.asarray(efficiency)
+
+
+def shift_actuation_energy(
+    f_a_cl: Float[ArrayLike, ""],
+    b_syn: Float[ArrayLike, ""],
+    params: ShiftParams = ShiftParams(),
+) -> Float[Array, ""]:
+    """E_a,cl + E_a,syn [J] for one shift (paper eq. (a), h_a,syn = b_syn / 2).
+
+    Args:
+        f_a_cl: clutch engagement force F_cl [N] (from the clutch sizing).
+        b_syn: synchronizer width [m].
+    """
+    e_cl = actuator_energy(f_a_cl, params.h_a_cl, params.eta_a)
+    e_syn = actuator_energy(params.f_a_syn, 0.5 * jnp.asarray(b_syn), params.eta_a)
+    return e_cl + e_syn
+
+
+def equivalent_inertia(j1: Float[ArrayLike, "*s"], j2: Float[ArrayLike, "*s"]) -> Float[Array, "*s"]:
+    """J_eq = J1 J2 / (J1 + J2) [kg m^2]; 0 when J1 + J2 = 0 (no NaN, finite grads)."""
+    j1 = jnp.asarray(j1)
+    j2 = jnp.asarray(j2)
+    den = j1 + j2
+    ok = den > 0
+    return jnp.where(ok, j1 * j2 / jnp.where(ok, den, 1.0), 0.0)
+
+
+def _active_and_safe(d_omega0, params):
+    d = jnp.abs(jnp.asarray(d_omega0))
+    tol = params.slip_tolerance
+    active = d > tol
+    # safe stand-in where inactive, so log/divisions stay finite in both where branches
+    d_safe = jnp.where(active, d, 2.0 * tol + 1.0)
+    return d, tol, active, d_safe
+
+
+def slip_rate(d_omega0: Float[ArrayLike, "*s"], params: ShiftParams = ShiftParams()) -> Float[Array, "*s"]:
+    """Engagement rate zeta [1/s] (paper eq. (cl_engage); choice of zeta: [A]).
+
+    ``"match_tolerance"``: zeta = ln(|d_omega0| / omega_tol) / t_sh for |d_omega0| >
+    omega_tol, 0 otherwise (no slip phase). ``"fixed"``: ``params.zeta_fixed``.
+    """
+    d, tol, active, d_safe = _active_and_safe(d_omega0, params)
+    if params.zeta_mode == "fixed":
+        return jnp.broadcast_to(jnp.asarray(params.zeta_fixed, d_safe.dtype), d.shape)
+    return jnp.where(active, jnp.log(d_safe / tol) / params.t_sh, 0.0)
+
+
+def _one_minus_exp_over(z, t):
+    """(1 - e^{-z t}) / z, with the z -> 0 limit t (series below z t < 1e-3)."""
+    x = z * t
+    small = jnp.abs(x) < 1e-3
+    z_safe = jnp.where(small, 1.0, z)
+    series = t * (1.0 - x / 2.0 + x * x / 6.0 - x * x * x / 24.0)
+    return jnp.where(small, series, -jnp.expm1(-z_safe * t) / z_safe)
+
+
+def slip_energy(
+    d_omega0: Float[ArrayLike, "*s"],
+    torque_m: Float[ArrayLike, "*s"],
+    j1: Float[ArrayLike, "*s"],
+    j2: Float[ArrayLike, "*s"],
+    params: ShiftParams = ShiftParams(),
+) -> Float[Array, "*s"]:
+    """Clutch-slip part of dE_sh [J]: the closed form of the paper's shift integral.
+
+        T d_omega0 (1 - e^{-zeta t_sh}) / zeta + 1/2 J_eq d_omega0^2 (1 - e^{-2 zeta t_sh}),
+
+    T = |T_m| (``torque_sign="absolute"``) or T_m (``"as_printed"``); 0 when
+    |d_omega0| <= omega_tol (no slip phase). d_omega0 is used as |d_omega0|. Finite
+    values and gradients for J1 = 0, J2 = 0, d_omega0 = 0 and zeta -> 0.
+
+    Args:
+        d_omega0: initial slip speed between the clutch plates [rad/s].
+        torque_m: motor torque carried during the shift [N m].
+        j1: inertia between the motor and the first clutch plate [kg m^2].
+        j2: inertia between the second plate and the wheels, at clutch speed [kg m^2].
+    """
+    d, tol, active, d_safe = _active_and_safe(d_omega0, params)
+    zeta = jnp.where(active, slip_rate(d_safe, params), 0.0)
+    t_sh = jnp.asarray(params.t_sh, d_safe.dtype)
+    tq = jnp.asarray(torque_m)
+    if params.torque_sign == "absolute":
+        tq = jnp.abs(tq)
+    j_eq = equivalent_inertia(j1, j2)
+    e_torque = tq * d_safe * _one_minus_exp_over(zeta, t_sh)
+    e_inertia = 0.5 * j_eq * d_safe * d_safe * (-jnp.expm1(-2.0 * zeta * t_sh))
+    return jnp.where(active, e_torque + e_inertia, 0.0)
+
+
+def shift_energy(
+    d_omega0: Float[ArrayLike, "*s"],
+    torque_m: Float[ArrayLike, "*s"],
+    j1: Float[ArrayLike, "*s"],
+    j2: Float[ArrayLike, "*s"],
+    actuation_energy: Float[ArrayLike, "*s"] = 0.0,
+    params: ShiftParams = ShiftParams(),
+) -> Float[Array, "*s"]:
+    """dE_sh [J] = :func:`slip_energy` + E_a,cl + E_a,syn (paper, "Shifting").
+
+    ``actuation_energy`` is E_a,cl + E_a,syn (see :func:`shift_actuation_energy`); it is
+    charged on every shift, also when |d_omega0| <= omega_tol.
+    """
+    return slip_energy(d_omega0, torque_m, j1, j2, params) + jnp.asarray(actuation_energy)
+
+
+def shift_cost_matrix(
+    omega_m: Float[ArrayLike, "T N"],
+    torque_m: Float[ArrayLike, "T N"],
+    j1: Float[ArrayLike, ""],
+    j2: Float[ArrayLike, " N"],
+    actuation_energy: Float[ArrayLike, ""],
+    params: ShiftParams = ShiftParams(),
+    max_step: int = 1,
+) -> Float[Array, "T N N"]:
+    """Shift-cost tensor for :func:`evtx_jax.dp.solve` [J].
+
+    ``out[t, i, k]`` = cost of being in gear i at step t-1 and in gear k at step t (the
+    shift happens at the start of step t, at the vehicle speed of step t):
+
+    * d_omega0 = |omega_m[t, i] - omega_m[t, k]|: the motor leaves at the speed of the
+      old gear i and must reach the speed the wheels impose through the new gear k, both
+      at step t's wheel speed;
+    * T_m = torque_m[t, k]: the torque carried in the new gear; J2 = j2[k];
+    * 0 on the diagonal, +inf where |k - i| > max_step (``out[0]`` is computed the same
+      way and ignored by the DP).
+
+    Non-finite omega_m / torque_m entries (gear infeasible at t) are replaced by 0 here,
+    so the shift cost stays finite (no inf * 0 = NaN); the stage cost carries the
+    infeasibility.
+
+    Args:
+        omega_m: motor speed in each gear [rad/s], (T, N).
+        torque_m: motor torque in each gear [N m], (T, N).
+        j1: J1 [kg m^2]. j2: J2 per target gear [kg m^2], (N,).
+        actuation_energy: E_a,cl + E_a,syn per shift [J].
+    """
+    omega = jnp.asarray(omega_m)
+    torque = jnp.asarray(torque_m)
+    omega = jnp.where(jnp.isfinite(omega), omega, 0.0)
+    torque = jnp.where(jnp.isfinite(torque), torque, 0.0)
+    n = omega.shape[-1]
+    d0 = jnp.abs(omega[:, :, None] - omega[:, None, :])  # [t, i(from), k(to)]
+    tq = torque[:, None, :]
+    j2k = jnp.asarray(j2)[None, None, :]
+    e = shift_energy(d0, tq, j1, j2k, actuation_energy, params)
+    mask = transition_mask(n, max_step)
+    eye = np.eye(n, dtype=bool)
+    e = jnp.where(mask, e, jnp.inf)
+    return jnp.where(eye, jnp.zeros((), e.dtype), e)

@@ -1,0 +1,208 @@
+"""SKF 2008 bearing friction model: reference values (loss-models.md 5.7), an independent
+numpy re-computation, the separable form, and the limits."""
+
+import math
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from evtx_jax import bearings as B
+from evtx_jax.bearings import BearingParams, bearing_fits, default_catalogue, select_bearing
+
+# jit-compiled once per shape: eager op-by-op dispatch is slow on a busy 2-core CPU
+# (floats are turned into arrays, else filter_jit would treat them as static and recompile)
+def _jitted(fn):
+    f = eqx.filter_jit(fn)
+
+    def call(bearing, params, *args):
+        return f(bearing, params, *(jnp.asarray(a, dtype=float) for a in args))
+    return call
+
+
+bearing_loss = _jitted(B.bearing_loss)
+bearing_loss_terms = _jitted(B.bearing_loss_terms)
+bearing_moments_skf = _jitted(B.bearing_moments_skf)
+
+CAT = default_catalogue()
+NU = 9.09e-6  # m^2/s, ev_fluid_id3 at 80 C
+
+
+def rad_s(rpm):
+    return rpm * math.pi / 30.0
+
+
+def skf_reference(d, D, R1, R2, S1, S2, C0, n, nu, Fr, Fa=0.0, H=0.0, K_rs=3e-8, K_z=3.1,
+                  mu_bl=0.12, mu_ehl=0.05):
+    """Plain-Python SKF 2008 DGBB moment [N mm]; SKF units (mm, r/min, mm^2/s, N)."""
+    dm = 0.5 * (d + D)
+    phi_ish = 1.0 / (1.0 + 1.84e-9 * (n * dm) ** 1.28 * nu**0.64)
+    phi_rs = math.exp(-K_rs * nu * n * (d + D) * math.sqrt(K_z / (2 * (D - d))))
+    if Fa > 0:
+        a = math.radians(24.6 * (Fa / C0) ** 0.24)
+        G_rr = R1 * dm**1.96 * (Fr + R2 * Fa / math.sin(a)) ** 0.54
+        G_sl = S1 * dm**-0.145 * (Fr**5 + S2 * dm**1.5 * Fa**4 / math.sin(a)) ** (1 / 3)
+    else:
+        G_rr = R1 * dm**1.96 * Fr**0.54
+        G_sl = S1 * dm**-0.26 * Fr ** (5 / 3)
+    phi_bl = 1.0 / math.exp(2.6e-8 * (n * nu) ** 1.4 * dm)
+    mu = phi_bl * mu_bl + (1 - phi_bl) * mu_ehl
+    M_rr = phi_ish * phi_rs * G_rr * (nu * n) ** 0.6
+    M_sl = mu * G_sl
+    M_drag = 0.0
+    if H > 0:
+        Hc = min(H, 1.2 * dm)
+        vm = np.interp(Hc / dm, [0, .05, .1, .15, .2, .3, .5, .7, 1.0, 1.2],
+                       [0, 1.8e-5, 7.3e-5, 1.6e-4, 2.47e-4, 3.8e-4, 5.66e-4, 7e-4, 9.5e-4,
+                        1.25e-3])
+        K = K_z * (d + D) / (D - d) * 1e-12
+        t = 2 * math.acos((0.6 * dm - Hc) / (0.6 * dm))
+        ft = math.sin(t / 2) if t <= math.pi else 1.0
+        Rs = 0.36 * dm**2 * (t - math.sin(t)) * 0.05 * K_z * (D + d) / (D - d)
+        M_drag = (0.4 * vm * K * dm**5 * n**2
+                  + 1.093e-7 * n**2 * dm**3 * (n * dm**2 * ft / nu) ** -1.379 * Rs)
+    return M_rr, M_sl, M_drag
+
+
+def consts(name):
+    b = CAT.by_name(name)
+    return dict(d=float(b.d) * 1e3, D=float(b.D) * 1e3, R1=float(b.R1), R2=float(b.R2),
+                S1=float(b.S1), S2=float(b.S2), C0=float(b.C0))
+
+
+# loss-models.md 5.7: (bearing, rpm, F_r, F_a, H/d_m, M [N mm], P [W])
+TABLE = [
+    ("6206", 5000, 2000.0, 0.0, 0.0, 44.1, 23.1),
+    ("6206", 5000, 2000.0, 0.0, 0.2, 44.1 + 4.9, 25.7),
+    ("6206", 5000, 2000.0, 500.0, 0.0, 76.7, 40.2),
+    ("6206", 10000, 1000.0, 0.0, 0.0, 29.2, 30.6),
+    ("6306", 5000, 3000.0, 0.0, 0.0, 67.8, 35.5),
+    ("6208", 1500, 4000.0, 0.0, 0.0, 117.0, 18.4),
+]
+
+
+@pytest.mark.parametrize("name,rpm,Fr,Fa,h,M_ref,P_ref", TABLE)
+def test_reference_table(name, rpm, Fr, Fa, h, M_ref, P_ref):
+    b = CAT.by_name(name)
+    dm = 0.5 * (b.d + b.D)
+    p = BearingParams(oil_level=h * dm)
+    m = bearing_moments_skf(b, p, NU, rad_s(rpm), Fr, Fa)
+    P = bearing_loss(b, p, NU, rad_s(rpm), Fr, Fa)
+    assert float(m["M"]) == pytest.approx(M_ref, rel=4e-3, abs=0.06)
+    assert float(P) == pytest.approx(P_ref, rel=4e-3, abs=0.06)
+
+
+def test_6206_breakdown():
+    b = CAT.by_name("6206")
+    m = bearing_moments_skf(b, BearingParams(), NU, rad_s(5000), 2000.0)
+    assert float(m["M_rr"]) == pytest.approx(24.7, abs=0.05)
+    assert float(m["M_sl"]) == pytest.approx(19.5, abs=0.05)
+    assert float(m["phi_ish"]) == pytest.approx(0.948, abs=5e-4)
+    assert float(m["phi_rs"]) == pytest.approx(0.973, abs=5e-4)
+
+
+@pytest.mark.parametrize("name", ["6204", "6207", "6212", "6240"])
+@pytest.mark.parametrize("rpm,Fr,Fa,h", [(800, 300.0, 0.0, 0.0), (7000, 5000.0, 0.0, 0.35),
+                                         (3000, 1500.0, 800.0, 0.6), (12000, 50.0, 0.0, 1.5)])
+def test_against_independent_reference(name, rpm, Fr, Fa, h):
+    c = consts(name)
+    dm = 0.5 * (c["d"] + c["D"])
+    ref = sum(skf_reference(**c, n=rpm, nu=NU * 1e6, Fr=Fr, Fa=Fa, H=h * dm))
+    b = CAT.by_name(name)
+    p = BearingParams(oil_level=h * dm * 1e-3)
+    P = bearing_loss(b, p, NU, rad_s(rpm), Fr, Fa)
+    assert float(P) == pytest.approx(ref * 1e-3 * rad_s(rpm), rel=1e-10)
+
+
+def test_catalogue_index_form_and_broadcast():
+    p = BearingParams()
+    P_all = bearing_loss(CAT, p, NU, rad_s(4000), 1500.0)  # every row at once
+    assert P_all.shape == (len(CAT.names),)
+    i = CAT.names.index("6210")
+    assert float(bearing_loss((CAT, i), p, NU, rad_s(4000), 1500.0)) == pytest.approx(
+        float(P_all[i]), rel=1e-14)
+
+
+def test_separability_identity():
+    rng = np.random.default_rng(0)
+    omega = jnp.asarray(rng.uniform(0, 1100, 40))
+    F = jnp.asarray(rng.uniform(0, 8000, 40))
+    nu = jnp.asarray(rng.uniform(5e-6, 40e-6, 40))
+    rows = jnp.asarray(rng.integers(0, len(CAT.names), 40))
+    H = jnp.asarray(rng.uniform(0, 0.2, 40)) * (rng.uniform(size=40) > 0.3)
+    for mode in ("physical", "as_printed"):
+        p = BearingParams(oil_level=H, drag_exponent=mode)
+        b = CAT.row(rows)
+        kr, ks, pd = bearing_loss_terms(b, p, nu, omega)
+        direct = bearing_loss(b, p, nu, omega, F)
+        np.testing.assert_allclose(kr * F**0.54 + ks * F ** (5 / 3) + pd, direct, rtol=1e-12,
+                                   atol=1e-12)
+
+
+def test_zero_speed_nonneg_no_nan_grid():
+    omega = jnp.linspace(0.0, 1500.0, 31)[:, None, None, None]
+    F = jnp.asarray([0.0, 1.0, 500.0, 2e4])[None, :, None, None]
+    Fa = jnp.asarray([0.0, 300.0])[None, None, :, None]
+    H = jnp.asarray([0.0, 1e-4, 0.01, 0.03, 0.5])[None, None, None, :]
+    for mode in ("physical", "as_printed"):
+        p = BearingParams(oil_level=H, drag_exponent=mode)
+        for name in ("6204", "6252"):
+            P = bearing_loss(CAT.by_name(name), p, NU, omega, F, Fa)
+            assert P.shape == (31, 4, 2, 5)
+            assert bool(jnp.all(jnp.isfinite(P)))
+            assert bool(jnp.all(P >= 0))
+            assert bool(jnp.all(P[0] == 0))
+            kr, ks, pd = bearing_loss_terms(CAT.by_name(name), p, NU, omega)
+            assert bool(jnp.all(jnp.isfinite(jnp.stack(jnp.broadcast_arrays(kr, ks, pd)))))
+
+
+def test_monotone_in_speed_and_load():
+    b = CAT.by_name("6206")
+    omega = jnp.linspace(0.0, 1100.0, 200)
+    for H in (0.0, 0.01):
+        p = BearingParams(oil_level=H)
+        P = bearing_loss(b, p, NU, omega, 2000.0)
+        assert bool(jnp.all(jnp.diff(P) > 0))
+        F = jnp.linspace(0.0, 10000.0, 200)
+        P = bearing_loss(b, p, NU, 500.0, F)
+        assert bool(jnp.all(jnp.diff(P) > 0)) if H == 0.0 else bool(jnp.all(jnp.diff(P) >= 0))
+
+
+def test_drag_exponent_option():
+    b = CAT.by_name("6206")
+    dm = float(0.5 * (b.d + b.D))
+    H = 0.3 * dm
+    w = 300.0
+    phys = bearing_moments_skf(b, BearingParams(oil_level=H), NU, w, 0.0)["M_drag"]
+    prnt = bearing_moments_skf(b, BearingParams(oil_level=H, drag_exponent="as_printed"), NU,
+                               w, 0.0)["M_drag"]
+    c = consts("6206")
+    n = w * 30 / math.pi
+    dmm = 0.5 * (c["d"] + c["D"])
+    K = 3.1 * (c["d"] + c["D"]) / (c["D"] - c["d"]) * 1e-12
+    first = 0.4 * 3.8e-4 * K * dmm**5 * n**2
+    # printed form: second term sigma_bar * omega^eps = (SKF second term) / omega^2
+    assert float(prnt) == pytest.approx(first + (float(phys) - first) / w**2, rel=1e-12)
+    with pytest.raises(ValueError):
+        BearingParams(drag_exponent="nope")
+
+
+def test_gradients_finite_at_zero():
+    b = CAT.by_name("6206")
+    p = BearingParams(oil_level=0.01)
+    g = jax.jit(jax.vmap(jax.grad(lambda w, F: B.bearing_loss(b, p, NU, w, F), argnums=(0, 1))))
+    gw, gF = g(jnp.asarray([0.0, 0.0, 100.0, 100.0]), jnp.asarray([0.0, 1000.0, 0.0, 1000.0]))
+    assert bool(jnp.all(jnp.isfinite(gw))) and bool(jnp.all(jnp.isfinite(gF)))
+    assert float(gw[3]) > 0 and float(gF[3]) > 0
+
+
+def test_select_bearing():
+    names = CAT.names
+    idx = select_bearing(CAT, jnp.asarray([0.0, 0.010, 0.015, 0.0166, 0.02, 0.0331, 0.13, 0.2]))
+    got = [names[int(i)] for i in idx]
+    assert got == ["6204", "6204", "6206", "6207", "6208", "6216", "6252", "6252"]
+    fits = bearing_fits(CAT, jnp.asarray([0.02, 0.13, 0.1324]))
+    assert fits.tolist() == [True, True, False]
+    assert "6306" not in got  # 63-series row kept for checks, never selected

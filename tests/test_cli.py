@@ -1,0 +1,95 @@
+"""The command-line entry points end to end (subprocesses: the float32 default path)."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def short_cycle(tmp_path):
+    # 40 s: launch, cruise at 50 km/h, brake
+    v = np.concatenate([np.linspace(0, 50, 11), np.full(20, 50.0), np.linspace(50, 0, 10)[1:]])
+    p = tmp_path / "short.csv"
+    p.write_text("time_s,speed_kmh\n" + "\n".join(f"{i},{x:.3f}" for i, x in enumerate(v)) + "\n")
+    return p
+
+
+def run(args, tmp_path, check=True):
+    env = dict(os.environ, JAX_PLATFORMS="cpu")
+    env.pop("JAX_ENABLE_X64", None)
+    r = subprocess.run([sys.executable, "-m", *args], cwd=tmp_path, capture_output=True,
+                       text=True, env=env, timeout=600)
+    if check and r.returncode != 0:
+        raise AssertionError(r.stdout + r.stderr)
+    return r
+
+
+def test_sweep_fgt_fixed_efficiency_writes_contract(tmp_path):
+    cyc = short_cycle(tmp_path)
+    out = tmp_path / "run"
+    run(["evtx_jax.sweep", "+vehicle=leaf", "transmission=fgt", "gearbox=fixed_efficiency",
+         f"cycle.name={cyc}", f"hydra.run.dir={out}", "sweep.chunk_size=512"], tmp_path)
+    s = json.loads((out / "summary.json").read_text())
+    for k in ("vehicle", "cycle", "transmission", "gearbox_model", "n_candidates", "n_feasible",
+              "best", "timing_s", "device"):
+        assert k in s
+    assert s["transmission"] == "fgt" and s["gearbox_model"] == "fixed_efficiency"
+    assert s["n_candidates"] == 69 * 69
+    b = s["best"]
+    for k in ("teeth", "ratios", "energy_kwh", "battery_energy_kwh", "battery_wh_per_km",
+              "distance_km", "gearbox_mass_kg", "n_shifts"):
+        assert k in b
+    assert set(b["teeth"]) == {"pinion", "gears", "final_drive"}
+    assert b["teeth"]["pinion"] == 17 and len(b["teeth"]["gears"]) == 1
+    assert set(s["timing_s"]) == {"total", "compile", "evaluate"}
+    assert 0 < b["energy_kwh"] < b["battery_energy_kwh"]
+    rows = (out / "designs.csv").read_text().strip().splitlines()
+    assert len(rows) - 1 == s["n_feasible"]
+    assert (out / "design_space.png").stat().st_size > 10_000
+    assert (out / "efficiency_maps.png").stat().st_size > 10_000
+    # the fixed-efficiency optimum is the lowest feasible overall ratio
+    import csv
+    energies = [float(r["energy_kwh"]) for r in csv.DictReader(rows)]
+    assert min(energies) == pytest.approx(b["energy_kwh"], rel=1e-5)
+
+
+def test_evaluate_baseline_and_teeth_override(tmp_path):
+    cyc = short_cycle(tmp_path)
+    out = tmp_path / "ev"
+    run(["evtx_jax.evaluate", "+vehicle=leaf", "transmission=fgt", "gearbox=fixed_efficiency",
+         "design=leaf_baseline", f"cycle.name={cyc}", f"hydra.run.dir={out}"], tmp_path)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["best"]["teeth"] == {"pinion": 17, "gears": [31], "final_drive": 74}
+    head = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
+    for col in ("time_s", "speed_kmh", "p_req_w", "motor_speed_rpm", "motor_torque_nm",
+                "gearbox_loss_w", "p_ac_w"):
+        assert col in head
+    out2 = tmp_path / "ev2"
+    run(["evtx_jax.evaluate", "+vehicle=leaf", "transmission=fgt", "gearbox=fixed_efficiency",
+         "design.gear_teeth=[40]", "design.final_drive_teeth=50", "vehicle.mass_kg=1600",
+         f"cycle.name={cyc}", f"hydra.run.dir={out2}"], tmp_path)
+    s2 = json.loads((out2 / "summary.json").read_text())
+    assert s2["best"]["teeth"]["gears"] == [40] and s2["best"]["teeth"]["final_drive"] == 50
+
+
+@pytest.mark.parametrize("args, words", [
+    (["evtx_jax.sweep", "transmission=fgt", "gearbox=fixed_efficiency"], ["+vehicle=leaf"]),
+    (["evtx_jax.sweep", "+vehicle=leaf", "vehicle.mass_kg=-3", "gearbox=fixed_efficiency"],
+     ["vehicle.mass_kg", "-3"]),
+    (["evtx_jax.sweep", "+vehicle=leaf", "gearbox=fixed_efficiency", "transmission.ratio_max=1.2",
+      "constraints.max_inclination_deg=30"], ["no design"]),
+    (["evtx_jax.sweep", "+vehicle=leaf", "gearbox=fixed_efficiency", "cycle.name=/nonexistent.csv"],
+     ["/nonexistent.csv"]),
+])
+def test_bad_input_stops_with_clear_message(tmp_path, args, words):
+    r = run(args + [f"hydra.run.dir={tmp_path / 'x'}"], tmp_path, check=False)
+    assert r.returncode == 2, r.stdout + r.stderr
+    for w in words:
+        assert w in r.stderr
+    assert "Traceback" not in r.stderr
