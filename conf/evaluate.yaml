@@ -2,7 +2,7 @@
 defaults:
   - _self_
   - transmission: fgt
-  - gearbox: fixed_efficiency
+  - gearbox: analytic
   - cycle: cadc
   - constraints: paper
   - motor: leaf2012

@@ -167,7 +167,8 @@ def select_bearing(catalogue: BearingCatalogue, shaft_radius) -> jax.Array:
     r = jnp.asarray(shaft_radius)[..., None]
     # 1e-12 m tolerance so that a shaft of exactly the bore diameter fits
     ok = catalogue.selectable & (catalogue.d + 1e-12 >= 2.0 * r)
-    last = int(np.flatnonzero(np.asarray(catalogue.selectable))[-1])
+    sel = catalogue.selectable
+    last = sel.shape[-1] - 1 - jnp.argmax(sel[::-1])  # largest selectable row (traceable)
     return jnp.where(jnp.any(ok, axis=-1), jnp.argmax(ok, axis=-1), last)
 
 
@@ -245,9 +246,10 @@ def _speed_factors(bearing: Bearing, params: BearingParams, nu_m2s, omega):
     K_ball = K_z * (d + D) / (D - d) * 1e-12  # i_rw = 1 ball row
     m1 = 0.4 * V_M * K_ball * dm**5 * n**2
     wet = H > 0
-    arg = jnp.where(wet, 1.0 - H / (0.6 * dm), 0.0)
-    arg = jnp.clip(arg, -1.0, 1.0)
-    t = jnp.where(wet, 2.0 * jnp.arccos(jnp.where(wet, arg, 0.0)), 0.0)
+    arg = 1.0 - H / (0.6 * dm)  # in [-1, 1]
+    inner = wet & (arg > -1.0)  # partly immersed: arccos has a finite gradient there
+    t = jnp.where(inner, 2.0 * jnp.arccos(jnp.where(inner, arg, 0.0)),
+                  jnp.where(wet, 2.0 * jnp.pi, 0.0))
     f_t = jnp.where(t <= jnp.pi, jnp.sin(0.5 * t), 1.0)
     f_A = 0.05 * K_z * (D + d) / (D - d)
     R_s = 0.36 * dm**2 * (t - jnp.sin(t)) * f_A

@@ -90,28 +90,36 @@ def _clip_h(h_tilde):
 def immersion_angle(h_tilde: ArrayLike) -> Float[Array, "..."]:
     """Wetted half-angle theta = arccos(1 - h_tilde) [rad], h_tilde clipped to [0, 2].
 
-    Exactly 0 at h_tilde = 0 and pi at 2; the gradient is finite everywhere (set to 0 at the
-    two end points, where arccos' derivative is infinite).
+    Evaluated as 2 arcsin(sqrt(h/2)) for h <= 1 and pi - 2 arcsin(sqrt((2-h)/2)) above
+    (the same angle, without arccos' cancellation near the ends). Exactly 0 at h_tilde = 0
+    and pi at 2; the gradient is finite everywhere (0 at the two end points, where the
+    exact derivative is infinite).
     """
-    x = 1.0 - _clip_h(h_tilde)
-    inside = jnp.abs(x) < 1.0
-    x_safe = jnp.where(inside, x, 0.0)
-    return jnp.where(inside, jnp.arccos(x_safe), jnp.where(x >= 1.0, 0.0, jnp.pi))
+    h = _clip_h(h_tilde)
+    lower = h <= 1.0
+    d = jnp.where(lower, h, 2.0 - h)  # distance from the nearer end, in [0, 1]
+    pos = d > 0.0
+    half = 2.0 * jnp.arcsin(jnp.sqrt(jnp.where(pos, d, 1.0) / 2.0))
+    half = jnp.where(pos, half, 0.0)
+    return jnp.where(lower, half, jnp.pi - half)
 
 
 def _segment_terms(h_tilde):
     """(theta, segment area / r_o^2 = theta - sin(theta)cos(theta), sin(theta_eff)).
 
-    theta - sin cos = pi/2 - arcsin(1-h) - (1-h) sqrt(h(2-h)) (the paper's numerator).
-    sin(theta_eff) = sin(min(theta, pi/2)): chord capped at the diameter (guard for
-    h_tilde -> 2, loss-models.md 4.2 numerical issue 1 [A]).
+    theta - sin cos = pi/2 - arcsin(1-h) - (1-h) sqrt(h(2-h)) (the paper's numerator); for
+    small theta it is evaluated by its series (x - sin x)/2, x = 2 theta, to avoid
+    cancellation. sin(theta_eff) = sin(min(theta, pi/2)): chord capped at the diameter
+    (guard for h_tilde -> 2, loss-models.md 4.2 numerical issue 1 [A]).
     """
     h = _clip_h(h_tilde)
     theta = immersion_angle(h)
     hh = h * (2.0 - h)
     pos = hh > 0.0
     sin_t = jnp.where(pos, jnp.sqrt(jnp.where(pos, hh, 1.0)), 0.0)
-    segment = theta - sin_t * (1.0 - h)
+    x = 2.0 * theta
+    series = 0.5 * x**3 * (1.0 / 6.0 - x**2 / 120.0 + x**4 / 5040.0 - x**6 / 362880.0)
+    segment = jnp.where(theta < 0.05, series, theta - sin_t * (1.0 - h))
     sin_eff = jnp.where(h >= 1.0, 1.0, sin_t)
     return theta, segment, sin_eff
 

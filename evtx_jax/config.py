@@ -107,8 +107,13 @@ def build_gearbox(gcfg: dict, n_gears: int, motor: Motor, pinion_teeth: int) -> 
     if model == "analytic":
         from .gearbox_analytic import build_analytic_gearbox
 
-        return build_analytic_gearbox(g, n_gears=n_gears, max_motor_torque=float(motor.max_torque),
-                                      pinion_teeth=pinion_teeth)
+        try:
+            return build_analytic_gearbox(g, n_gears=n_gears,
+                                          max_motor_torque=float(motor.max_torque),
+                                          pinion_teeth=pinion_teeth,
+                                          max_input_speed=float(motor.max_speed))
+        except (TypeError, ValueError) as e:
+            raise ConfigError(f"gearbox: {e}") from None
     raise ConfigError(f"gearbox.model={model!r}: choose fixed_efficiency or analytic")
 
 

@@ -39,12 +39,16 @@ Equivalently the returned trajectory is, among all optimal sequences, the
 lexicographically smallest under the per-step key ``(x_t != x_{t-1}, x_t)``. When the
 optimum is +inf every sequence ties, so an infeasible design (from the given initial
 gear) returns ``cost = +inf``, ``feasible = False`` and the constant trajectory
-x_t = x_0 (x_0 = 0 when free). Nothing here subtracts costs, so no ``inf - inf`` arises; NaN inputs are
-mapped to +inf. Costs must be > -inf.
+x_t = x_0 (x_0 = 0 when free). Costs are only ever added, except the finite
+per-step minimum subtracted by ``normalize`` (guarded), so no ``inf - inf`` arises; NaN
+inputs are mapped to +inf. Costs must be > -inf (negative finite costs, e.g. recuperation,
+are fine).
 
 Numerics: all sums are done in the input dtype (float32 by default, float64 when the
 inputs are float64) and with the same association in the JAX and NumPy versions, so in
-float64 the JAX and NumPy results agree bit for bit.
+float64 the JAX and NumPy results agree bit for bit. Below float64, :func:`solve` carries
+V_t - min_i V_t plus a separate offset (``normalize``), so gear decisions resolve small
+cost differences even when the remaining cycle energy is ~1e7 J.
 """
 
 from __future__ import annotations
@@ -227,6 +231,7 @@ def solve(
     *,
     return_value: bool = False,
     unroll: int = 1,
+    normalize: Optional[bool] = None,
 ) -> DPSolution:
     """Optimal gear sequence of one design by backward DP (``lax.scan``) + forward pass.
 
@@ -237,6 +242,11 @@ def solve(
         initial_gear: gear at t = 0 (0-based; may be a traced int) or ``None`` = free.
         return_value: also return the cost-to-go V (T, N) in ``DPSolution.value``.
         unroll: ``lax.scan`` unroll factor (performance knob only).
+        normalize: carry V_t - min_i V_t (and the offset separately) instead of V_t, so
+            the comparisons resolve differences far below ulp(total cycle energy). Exact
+            arithmetic unchanged; ``None`` (default) = on for dtypes narrower than float64
+            (float32: decisions at ~1e-3 J instead of ~1 J on a 1e7 J cycle), off for
+            float64 (then bit-identical to :func:`solve_numpy`).
 
     Returns:
         :class:`DPSolution`. Vmappable over designs: ``jax.vmap(solve)(stage, shift)``
@@ -255,18 +265,34 @@ def solve(
     if shift.shape != (n_t, n, n):
         raise ValueError(f"shift_cost must be {(n_t, n, n)}, got {shift.shape}")
     pdt = _policy_dtype(n)
+    if normalize is None:
+        normalize = jnp.dtype(stage.dtype).itemsize < 8
 
-    def back(v_next, xs):
+    def split(v):
+        """(v - min v, min v), the min guarded to 0 where v is all +inf (no inf - inf)."""
+        mn = jnp.min(v)
+        mn = jnp.where(jnp.isfinite(mn), mn, jnp.zeros((), v.dtype))
+        return v - mn, mn
+
+    def back(carry, xs):
+        v_next, off = carry
         stage_t, shift_t1 = xs
         q = shift_t1 + v_next[None, :]
         m, choice = _select(q)
         v = stage_t + m
-        out = (choice.astype(pdt), v) if return_value else choice.astype(pdt)
-        return v, out
+        if normalize:
+            v, mn = split(v)
+            off = off + mn
+        out = (choice.astype(pdt), v + off) if return_value else choice.astype(pdt)
+        return (v, off), out
 
     v_last = stage[-1]
-    v0, out = jax.lax.scan(back, v_last, (stage[:-1], shift[1:]), reverse=True,
-                           unroll=unroll)
+    if normalize:
+        vn_last, off_last = split(v_last)
+    else:
+        vn_last, off_last = v_last, jnp.zeros((), stage.dtype)
+    (v0, off0), out = jax.lax.scan(back, (vn_last, off_last), (stage[:-1], shift[1:]),
+                                   reverse=True, unroll=unroll)
     if return_value:
         policy, values = out
         value = jnp.concatenate([values, v_last[None]], axis=0)
@@ -274,7 +300,7 @@ def solve(
         policy, value = out, None
     cost, g0 = _initial(v0, initial_gear)
     gears = _forward(policy, g0)
-    return _finish(cost, gears, value)
+    return _finish(cost + off0 if normalize else cost, gears, value)
 
 
 def _minplus(a: Array, b: Array) -> Array:
@@ -302,14 +328,14 @@ def solve_associative(
 
     The min-plus products associate the additions differently from :func:`solve`, so
     costs agree to rounding, and trajectories agree except at near-ties (exactly on
-    integer-valued data). Work is O(T N^3) vs O(T N^2): worthwhile on accelerators, not
-    on a 2-core CPU.
+    integer-valued data). Work is O(T N^3 log T)-ish vs O(T N^2): worthwhile on
+    accelerators, not on a 2-core CPU (measured ~3-5x slower than :func:`solve` there).
+    No ``normalize`` option: in float32 prefer :func:`solve`.
     """
     stage, shift = _prepare(stage_cost, shift_cost)
     n_t, n = stage.shape
     if shift.shape != (n_t, n, n):
         raise ValueError(f"shift_cost must be {(n_t, n, n)}, got {shift.shape}")
-    dtype = stage.dtype
     if n_t == 1:
         value = stage
         cost, g0 = _initial(stage[0], initial_gear)
@@ -338,7 +364,6 @@ def solve_associative(
     maps = jax.lax.associative_scan(compose, policy)  # maps[t] = f_t o ... o f_0
     rest = maps[:, g0]
     gears = jnp.concatenate([g0[None], rest.astype(jnp.int32)])
-    del dtype
     return _finish(cost, gears, value if return_value else None)
 
 
@@ -405,7 +430,7 @@ def trajectory_cost(stage_cost, shift_cost, gears) -> float:
     ``stage[0] + (shift[1] + (stage[1] + (shift[2] + ... + stage[T-1])))``.
     """
     stage, shift = _np_prepare(stage_cost, shift_cost)
-    return _right_fold(stage, shift, [int(x) for x in gears])
+    return _right_fold(stage, shift, np.asarray(gears).astype(int).tolist())
 
 
 def _right_fold(stage: np.ndarray, shift: np.ndarray, g: list[int]) -> float:
@@ -430,40 +455,45 @@ def brute_force(
     agree whenever rounding does not merge distinct partial costs; always on data whose
     sums are exact, e.g. small integers.)
 
-    Enumeration: the admissible successor lists are built per step, and
-    ``itertools.product`` over the first gear plus a depth-first walk over the remaining
-    steps. Cost ~ (number of admissible sequences) * T.
+    Enumeration: ``itertools.product`` over the last gear, then a depth-first walk
+    backwards in time over the admissible predecessors, accumulating the right fold
+    incrementally (cost ~ number of admissible sequences).
     """
     stage, shift = _np_prepare(stage_cost, shift_cost)
     n_t, n = stage.shape
-    starts = range(n) if initial_gear is None else [int(initial_gear)]
-    succ = [
-        [[k for k in range(n) if k == i or np.isfinite(shift[t, i, k])] for i in range(n)]
-        for t in range(n_t)
+    starts = set(range(n)) if initial_gear is None else {int(initial_gear)}
+    # pred[t][k]: gears i admissible at step t-1 before gear k at step t
+    pred = [None] + [
+        [[i for i in range(n) if i == k or np.isfinite(shift[t, i, k])] for k in range(n)]
+        for t in range(1, n_t)
     ]
 
-    best_key = None
-    best_seq = None
+    best = [None, None]  # key, sequence
 
-    def walk(seq):
-        nonlocal best_key, best_seq
-        t = len(seq)
-        if t == n_t:
-            c = _right_fold(stage, shift, seq)
-            key = (c, seq[0] if initial_gear is None else 0) + tuple(
-                itertools.chain.from_iterable(
-                    (int(seq[s] != seq[s - 1]), seq[s]) for s in range(1, n_t))
-            )
-            if best_key is None or key < best_key:
-                best_key, best_seq = key, list(seq)
+    def key_of(seq, c):
+        return (c, seq[0] if initial_gear is None else 0) + tuple(
+            itertools.chain.from_iterable(
+                (int(seq[s] != seq[s - 1]), seq[s]) for s in range(1, n_t)))
+
+    def walk(rev, c):
+        # rev = [x_{T-1}, x_{T-2}, ..., x_t], c = right fold from step t
+        t = n_t - len(rev)
+        x_t = rev[-1]
+        if t == 0:
+            if x_t in starts and (best[0] is None or c <= best[0][0]):
+                seq = rev[::-1]
+                key = key_of(seq, c)
+                if best[0] is None or key < best[0]:
+                    best[0], best[1] = key, seq
             return
-        for k in succ[t][seq[-1]]:
-            seq.append(k)
-            walk(seq)
-            seq.pop()
+        for i in pred[t][x_t]:
+            rev.append(i)
+            walk(rev, stage[t - 1, i] + (shift[t, i, x_t] + c))
+            rev.pop()
 
-    for (g0,) in itertools.product(starts):
-        walk([g0])
+    for (last,) in itertools.product(range(n)):
+        walk([last], stage[n_t - 1, last])
+    best_key, best_seq = best
     gears = np.asarray(best_seq, dtype=np.int32)
     cost = float(best_key[0])
     return dict(cost=cost, gears=gears, n_shifts=int(np.sum(gears[1:] != gears[:-1])),

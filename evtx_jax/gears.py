@@ -34,7 +34,6 @@ toward the pinion tip (recess when the pinion drives); contact runs from s_A < 0
 
 from __future__ import annotations
 
-from typing import Literal
 
 import equinox as eqx
 import jax.numpy as jnp
@@ -311,14 +310,20 @@ def xu_friction_coefficient(
     """
     p = params
     ph = jnp.asarray(p_h_pa, dtype=float) * 1e-9
+    ve = jnp.asarray(v_e, dtype=float)
     s_abs = jnp.maximum(jnp.abs(jnp.asarray(slide_roll, dtype=float)), _S_MIN)
     eta_m = jnp.maximum(jnp.asarray(eta_pas, dtype=float) * 1e3, 1e-12)
-    log_eta = jnp.log10(eta_m)
-    x = s_abs * ph * log_eta
-    f = p.b1 + p.b4 * x + p.b5 * jnp.exp(-x) + p.b9 * jnp.exp(p.roughness_um)
     r = jnp.maximum(jnp.asarray(r_eff, dtype=float), 1e-12)
-    return (jnp.exp(f) * _safe_pos_pow(ph, p.b2) * s_abs**p.b3 * _safe_pos_pow(v_e, p.b6)
-            * eta_m**p.b7 * r**p.b8)
+    live = (ph > 0) & (ve > 0)
+    ln_ph = jnp.log(jnp.where(live, ph, 1.0))
+    ln_ve = jnp.log(jnp.where(live, ve, 1.0))
+    ln_eta = jnp.log(eta_m)
+    x = s_abs * ph * (ln_eta / jnp.log(10.0))  # |S| p_h log10(eta)
+    f = p.b1 + p.b4 * x + p.b5 * jnp.exp(-x) + p.b9 * jnp.exp(p.roughness_um)
+    # one exp of the summed logs (= the product of powers; cheaper to compile and run)
+    log_mu = (f + p.b2 * ln_ph + p.b3 * jnp.log(s_abs) + p.b6 * ln_ve + p.b7 * ln_eta
+              + p.b8 * jnp.log(r))
+    return jnp.where(live, jnp.exp(log_mu), 0.0)
 
 
 # ======================================================================================
@@ -330,7 +335,7 @@ def _path_quadrature(pair: GearPair, params: MeshParams):
     The path is cut at the zone limits t1 = s_E - p_bt and t2 = s_A + p_bt (start/end of
     the single-tooth zone) and at the pitch point s = 0 (where |u_s|, |S| have a kink), so
     every one of the 4 sub-intervals carries a smooth integrand and gets ``n_quadrature``
-    Gauss-Legendre nodes; the limits enter differentiably (sorted, no masks). Spur share:
+    Gauss-Legendre nodes; the limits enter differentiably (min/max ordering, no masks). Spur share:
     1 on [t1, t2] (single contact), 1/2 elsewhere (double contact). Limits are clamped into
     [s_A, s_E], so contact ratios outside [1, 2) degrade gracefully.
     """
@@ -339,7 +344,9 @@ def _path_quadrature(pair: GearPair, params: MeshParams):
     t1 = jnp.clip(s_e - pbt, s_a, s_e)
     t2 = jnp.clip(s_a + pbt, t1, s_e)
     pitch = jnp.clip(jnp.zeros_like(s_a), s_a, s_e)
-    pts = jnp.sort(jnp.stack([s_a, t1, t2, pitch, s_e], axis=-1), axis=-1)  # (..., 5)
+    # sorted {s_A, t1, t2, pitch, s_E} knowing s_A <= t1 <= t2 <= s_E (no sort op needed)
+    pts = jnp.stack([s_a, jnp.minimum(t1, pitch), jnp.clip(pitch, t1, t2),
+                     jnp.maximum(t2, pitch), s_e], axis=-1)  # (..., 5)
     lo, hi = pts[..., :-1], pts[..., 1:]
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
     single = (mid > t1[..., None]) & (mid < t2[..., None])
@@ -514,8 +521,10 @@ def mesh_rolling_coefficient(
     else:
         beta_t = jnp.asarray(oil_fluid.beta_t)[..., None]
         q_par = beta_t * eta * v_e**2 / params.thermal_conductivity
-    f_r = (_ROLL_PREFACTOR * _safe_pos_pow(gu, _ROLL_GU_EXP) * _safe_pos_pow(q_par, _ROLL_Q_EXP)
-           * r_n / alpha)
+    live = (gu > 0) & (q_par > 0)
+    log_fr = (_ROLL_GU_EXP * jnp.log(jnp.where(live, gu, 1.0))
+              + _ROLL_Q_EXP * jnp.log(jnp.where(live, q_par, 1.0)) + jnp.log(r_n / alpha))
+    f_r = jnp.where(live, _ROLL_PREFACTOR * jnp.exp(log_fr), 0.0)
     if params.mesh_power == "integrated":
         return jnp.sum(st["ds"] * st["lines"] * f_r * st["u_r"], axis=-1)
     return jnp.sum(st["ds"] * st["lines"] * f_r, axis=-1) * st["v_e_pitch"]

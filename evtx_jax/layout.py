@@ -437,7 +437,7 @@ def print_layout(layout: GearboxLayout, catalogue: BearingCatalogue | None = Non
         lines.append(
             f"{k + 1:5d} {d['shaft_torque'][k]:10.1f} {mm(d['shaft_radius'][k])} "
             f"{mm(d['shaft_length'][k])} {d['mass_shaft'][k]:7.3f}  "
-            f"{layout_bearing_str(d, k)}  {d['bearing_fits'][k]}")
+            f"2x {d['bearing_names'][k]}  {d['bearing_fits'][k]}")
     if N >= 2:
         lines.append(f"clutch r_o {mm(d['clutch_r_o'])} mm, r_i {mm(d['clutch_r_i'])} mm, "
                      f"F {d['clutch_force']:.0f} N, m {d['mass_clutch']:.3f} kg, "
@@ -451,7 +451,3 @@ def print_layout(layout: GearboxLayout, catalogue: BearingCatalogue | None = Non
     text = "\n".join(lines)
     print(text)
     return text
-
-
-def layout_bearing_str(d: dict, k: int) -> str:
-    return f"2x {d['bearing_names'][k]}"

@@ -90,6 +90,24 @@ class ShiftParams(eqx.Module):
     zeta_mode: str = eqx.field(static=True, default="match_tolerance")
     torque_sign: str = eqx.field(static=True, default="absolute")
 
+    def __init__(self, t_sh=0.5, slip_tolerance=1.0, zeta_fixed=10.0, h_a_cl=4e-3,
+                 f_a_syn=300.0, eta_a=0.8, zeta_mode="match_tolerance",
+                 torque_sign="absolute", *, shift_time=None):
+        """``shift_time`` is an alias of ``t_sh`` (used by :mod:`evtx_jax.config`)."""
+        self.t_sh = t_sh if shift_time is None else shift_time
+        self.slip_tolerance = slip_tolerance
+        self.zeta_fixed = zeta_fixed
+        self.h_a_cl = h_a_cl
+        self.f_a_syn = f_a_syn
+        self.eta_a = eta_a
+        self.zeta_mode = zeta_mode
+        self.torque_sign = torque_sign
+
+    @property
+    def shift_time(self):
+        """Alias of ``t_sh`` [s]."""
+        return self.t_sh
+
     def __check_init__(self):
         if self.zeta_mode not in _ZETA_MODES:
             raise ValueError(f"zeta_mode must be one of {_ZETA_MODES}, got {self.zeta_mode!r}")
@@ -123,7 +141,9 @@ def shift_actuation_energy(
     return e_cl + e_syn
 
 
-def equivalent_inertia(j1: Float[ArrayLike, "*s"], j2: Float[ArrayLike, "*s"]) -> Float[Array, "*s"]:
+def equivalent_inertia(
+    j1: Float[ArrayLike, "*s"], j2: Float[ArrayLike, "*s"]
+) -> Float[Array, "*s"]:
     """J_eq = J1 J2 / (J1 + J2) [kg m^2]; 0 when J1 + J2 = 0 (no NaN, finite grads)."""
     j1 = jnp.asarray(j1)
     j2 = jnp.asarray(j2)
@@ -141,7 +161,9 @@ def _active_and_safe(d_omega0, params):
     return d, tol, active, d_safe
 
 
-def slip_rate(d_omega0: Float[ArrayLike, "*s"], params: ShiftParams = ShiftParams()) -> Float[Array, "*s"]:
+def slip_rate(
+    d_omega0: Float[ArrayLike, "*s"], params: ShiftParams = ShiftParams()
+) -> Float[Array, "*s"]:
     """Engagement rate zeta [1/s] (paper eq. (cl_engage); choice of zeta: [A]).
 
     ``"match_tolerance"``: zeta = ln(|d_omega0| / omega_tol) / t_sh for |d_omega0| >

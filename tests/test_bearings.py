@@ -125,6 +125,15 @@ def test_catalogue_index_form_and_broadcast():
         float(P_all[i]), rel=1e-14)
 
 
+@eqx.filter_jit
+def _both_forms(b, p, nu, omega, F, Fa):
+    """(direct loss, separable recomposition, terms) in one compiled call."""
+    kr, ks, pd = B.bearing_loss_terms(b, p, nu, omega)
+    direct = B.bearing_loss(b, p, nu, omega, F, Fa)
+    return direct, kr * F**0.54 + ks * F ** (5 / 3) + pd, jnp.stack(
+        jnp.broadcast_arrays(kr, ks, pd))
+
+
 def test_separability_identity():
     rng = np.random.default_rng(0)
     omega = jnp.asarray(rng.uniform(0, 1100, 40))
@@ -134,28 +143,23 @@ def test_separability_identity():
     H = jnp.asarray(rng.uniform(0, 0.2, 40)) * (rng.uniform(size=40) > 0.3)
     for mode in ("physical", "as_printed"):
         p = BearingParams(oil_level=H, drag_exponent=mode)
-        b = CAT.row(rows)
-        kr, ks, pd = bearing_loss_terms(b, p, nu, omega)
-        direct = bearing_loss(b, p, nu, omega, F)
-        np.testing.assert_allclose(kr * F**0.54 + ks * F ** (5 / 3) + pd, direct, rtol=1e-12,
-                                   atol=1e-12)
+        direct, recomposed, _ = _both_forms(CAT.row(rows), p, nu, omega, F, jnp.zeros(40))
+        np.testing.assert_allclose(recomposed, direct, rtol=1e-12, atol=1e-12)
 
 
 def test_zero_speed_nonneg_no_nan_grid():
-    omega = jnp.linspace(0.0, 1500.0, 31)[:, None, None, None]
-    F = jnp.asarray([0.0, 1.0, 500.0, 2e4])[None, :, None, None]
-    Fa = jnp.asarray([0.0, 300.0])[None, None, :, None]
-    H = jnp.asarray([0.0, 1e-4, 0.01, 0.03, 0.5])[None, None, None, :]
+    omega = jnp.linspace(0.0, 1500.0, 31)[:, None, None, None, None]
+    F = jnp.asarray([0.0, 1.0, 500.0, 2e4])[None, :, None, None, None]
+    Fa = jnp.asarray([0.0, 300.0])[None, None, :, None, None]
+    H = jnp.asarray([0.0, 1e-4, 0.01, 0.03, 0.5])[None, None, None, :, None]
+    rows = CAT.row(jnp.asarray([0, len(CAT.names) - 1]))  # 6204 and 6252
     for mode in ("physical", "as_printed"):
         p = BearingParams(oil_level=H, drag_exponent=mode)
-        for name in ("6204", "6252"):
-            P = bearing_loss(CAT.by_name(name), p, NU, omega, F, Fa)
-            assert P.shape == (31, 4, 2, 5)
-            assert bool(jnp.all(jnp.isfinite(P)))
-            assert bool(jnp.all(P >= 0))
-            assert bool(jnp.all(P[0] == 0))
-            kr, ks, pd = bearing_loss_terms(CAT.by_name(name), p, NU, omega)
-            assert bool(jnp.all(jnp.isfinite(jnp.stack(jnp.broadcast_arrays(kr, ks, pd)))))
+        P, _, terms = _both_forms(rows, p, NU, omega, F, Fa)
+        P, terms = np.asarray(P), np.asarray(terms)
+        assert P.shape == (31, 4, 2, 5, 2)
+        assert np.all(np.isfinite(P)) and np.all(P >= 0) and np.all(P[0] == 0)
+        assert np.all(np.isfinite(terms)) and np.all(terms >= 0)
 
 
 def test_monotone_in_speed_and_load():
@@ -196,6 +200,12 @@ def test_gradients_finite_at_zero():
     gw, gF = g(jnp.asarray([0.0, 0.0, 100.0, 100.0]), jnp.asarray([0.0, 1000.0, 0.0, 1000.0]))
     assert bool(jnp.all(jnp.isfinite(gw))) and bool(jnp.all(jnp.isfinite(gF)))
     assert float(gw[3]) > 0 and float(gF[3]) > 0
+    # oil level: dry, partly, exactly and over-fully immersed (arccos guard at both ends)
+    dm = float(0.5 * (b.d + b.D))
+    gH = jax.jit(jax.vmap(jax.grad(
+        lambda H: B.bearing_loss(b, BearingParams(oil_level=H), NU, 500.0, 1000.0))))(
+        jnp.asarray([0.0, 0.3 * dm, 1.2 * dm, 2.0 * dm]))
+    assert bool(jnp.all(jnp.isfinite(gH))) and float(gH[1]) > 0
 
 
 def test_select_bearing():

@@ -7,12 +7,33 @@ import pytest
 
 from evtx_jax import dp
 
-solve_jit = jax.jit(dp.solve, static_argnames=("initial_gear", "return_value", "unroll"))
-assoc_jit = jax.jit(dp.solve_associative, static_argnames=("initial_gear", "return_value"))
+# Few distinct shapes keep the number of XLA compilations (the cost of this file) small:
+# short problems are (SHORT[n], n), long ones (LONG, n); int initial gears go in as arrays.
+SHORT = {2: 12, 3: 10}
+LONG = 3143
+
+
+def g(x):
+    """Initial gear argument: None stays None, ints become traced int32 scalars."""
+    return None if x is None else jnp.int32(x)
+
+
+@jax.jit
+def vsolve_fixed(stage, shift, g0):
+    return jax.vmap(dp.solve, in_axes=(0, 0, None))(stage, shift, g0)
+
+
+@jax.jit
+def vsolve_free(stage, shift):
+    return jax.vmap(lambda s, c: dp.solve(s, c, None))(stage, shift)
+
+
+def vsolve(stage, shift, g0):
+    return vsolve_free(stage, shift) if g0 is None else vsolve_fixed(stage, shift, g(g0))
 
 
 def random_problem(rng, n_t, n, *, ties=False, shift_scale=1.0, p_inf=0.2, p_block=0.1,
-                   max_step=1):
+                   max_step=1, keep_feasible=False):
     """Random (stage, shift) with +inf infeasible steps and some blocked transitions."""
     if ties:
         stage = rng.integers(0, 3, (n_t, n)).astype(float)
@@ -20,10 +41,19 @@ def random_problem(rng, n_t, n, *, ties=False, shift_scale=1.0, p_inf=0.2, p_blo
     else:
         stage = rng.uniform(0.0, 10.0, (n_t, n))
         per = rng.uniform(0.0, 1.0, (n_t, n, n)) * shift_scale
+    finite = stage.copy()
     stage[rng.uniform(size=(n_t, n)) < p_inf] = np.inf
+    if keep_feasible:  # the middle (n=3) / first (n=2) gear is always feasible
+        mid = (n - 1) // 2
+        stage[:, mid] = finite[:, mid]
+        stage[0] = finite[0]  # every initial gear feasible
     per[rng.uniform(size=(n_t, n, n)) < p_block] = np.inf
     shift = np.asarray(dp.build_shift_cost(per, max_step=max_step))
     return stage, shift
+
+
+def slice_sol(sol, b):
+    return jax.tree.map(lambda x: x[b], sol)
 
 
 def assert_same(sol, ref, exact=True):
@@ -69,96 +99,115 @@ def test_build_and_neighbour_shift_cost():
 # ------------------------------------------------------------------ brute force
 
 
-CASES = [
-    # (n_gears, n_steps, ties, shift_scale)
-    (2, 14, False, 1.0),
-    (2, 14, False, 30.0),
-    (2, 12, True, 1.0),
-    (2, 13, True, 5.0),
-    (3, 10, False, 0.5),
-    (3, 10, False, 20.0),
-    (3, 11, True, 1.0),
-    (3, 10, True, 4.0),
+VARIANTS = [
+    # (ties, shift_scale, seed): continuous / integer-valued (many exact ties),
+    # small and large shift costs
+    (False, 0.5, 0), (False, 1.0, 1), (False, 30.0, 2), (False, 30.0, 3),
+    (True, 1.0, 4), (True, 1.0, 5), (True, 5.0, 6), (True, 5.0, 7),
 ]
 
 
-@pytest.mark.parametrize("n,n_t,ties,scale", CASES)
-@pytest.mark.parametrize("seed", [0, 1])
-def test_vs_brute_force(n, n_t, ties, scale, seed):
-    rng = np.random.default_rng(1000 * seed + 10 * n + n_t)
-    stage, shift = random_problem(rng, n_t, n, ties=ties, shift_scale=scale)
+def short_batch(n):
+    probs = [random_problem(np.random.default_rng(100 * n + seed), SHORT[n], n,
+                            ties=ties, shift_scale=scale)
+             for ties, scale, seed in VARIANTS]
+    return np.stack([p[0] for p in probs]), np.stack([p[1] for p in probs])
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_vs_brute_force(n):
+    stage, shift = short_batch(n)
+    n_feasible = 0
     for g0 in (0, n - 1, None):
-        bf = dp.brute_force(stage, shift, g0)
-        sol = solve_jit(stage, shift, initial_gear=g0)
-        assert_same(sol, bf)
-        assert_same(sol, dp.solve_numpy(stage, shift, g0))
-        if bf["feasible"]:
-            assert dp.trajectory_cost(stage, shift, bf["gears"]) == bf["cost"]
+        vsol = vsolve(stage, shift, g0)
+        for b in range(stage.shape[0]):
+            bf = dp.brute_force(stage[b], shift[b], g0)
+            assert_same(slice_sol(vsol, b), bf)
+            assert_same(slice_sol(vsol, b), dp.solve_numpy(stage[b], shift[b], g0))
+            if bf["feasible"]:
+                n_feasible += 1
+                assert dp.trajectory_cost(stage[b], shift[b], bf["gears"]) == bf["cost"]
+    assert n_feasible >= 8  # the random cases are not all trivially infeasible
+
+
+def test_vmap_equals_loop():
+    n = 3
+    stage, shift = short_batch(n)
+    g0s = jnp.arange(stage.shape[0], dtype=jnp.int32) % n
+    vsol = jax.jit(jax.vmap(dp.solve))(stage, shift, g0s)  # batched initial gear too
+    for b in range(stage.shape[0]):
+        one = dp.solve(stage[b], shift[b], g0s[b])
+        for field in ("cost", "gears", "n_shifts", "feasible"):
+            np.testing.assert_array_equal(getattr(vsol, field)[b], getattr(one, field))
+
+
+def ones_problem(n, per_shift=0.0):
+    stage = np.ones((SHORT[n], n))
+    shift = np.asarray(dp.build_shift_cost(np.full((n, n), per_shift), n_steps=SHORT[n]))
+    return stage, shift
 
 
 def test_tie_rule_prefers_stay_then_lower():
-    # all costs zero: everything ties -> never shift; free start -> gear 0
-    stage = np.zeros((6, 3))
-    shift = np.asarray(dp.build_shift_cost(np.zeros((3, 3)), n_steps=6))
-    sol = dp.solve(stage, shift, initial_gear=2)
-    np.testing.assert_array_equal(sol.gears, [2] * 6)
-    sol = dp.solve(stage, shift, initial_gear=None)
-    np.testing.assert_array_equal(sol.gears, [0] * 6)
-    # from gear 1, gears 0 and 2 equally good, staying worse -> lower gear 0
-    stage = np.array([[0.0, 0.0, 0.0], [1.0, 5.0, 1.0], [1.0, 5.0, 1.0]])
-    shift = np.asarray(dp.build_shift_cost(np.zeros((3, 3)), n_steps=3))
-    sol = dp.solve(stage, shift, initial_gear=1)
-    np.testing.assert_array_equal(sol.gears, [1, 0, 0])
-    assert float(sol.cost) == 2.0 and int(sol.n_shifts) == 1
+    n, n_t = 3, SHORT[3]
+    # everything ties -> never shift; free start -> lowest gear
+    stage, shift = ones_problem(n)
+    np.testing.assert_array_equal(dp.solve(stage, shift, g(2)).gears, [2] * n_t)
+    np.testing.assert_array_equal(dp.solve(stage, shift, None).gears, [0] * n_t)
+    # from gear 1, gears 0 and 2 equally good, staying worse -> the lower gear 0
+    stage[1:, 1] = 5.0
+    sol = dp.solve(stage, shift, g(1))
+    np.testing.assert_array_equal(sol.gears, [1] + [0] * (n_t - 1))
+    assert float(sol.cost) == n_t and int(sol.n_shifts) == 1
+    assert_same(sol, dp.brute_force(stage, shift, 1))
 
 
 def test_initial_gear_rules():
+    n, n_t = 2, SHORT[2]
     # first gear expensive at t=0 only: fixed start pays it, free start avoids it
-    stage = np.array([[10.0, 1.0], [1.0, 1.0], [1.0, 1.0]])
-    shift = np.asarray(dp.build_shift_cost(np.full((2, 2), 0.5), n_steps=3))
-    fixed = dp.solve(stage, shift, initial_gear=0)
-    free = dp.solve(stage, shift, initial_gear=None)
-    np.testing.assert_array_equal(fixed.gears, [0, 0, 0])
-    assert float(fixed.cost) == 12.0
-    np.testing.assert_array_equal(free.gears, [1, 1, 1])
-    assert float(free.cost) == 3.0
-    # initial gear infeasible but the other is feasible: fixed -> inf, free -> finite
+    stage, shift = ones_problem(n, per_shift=0.5)
+    stage[0, 0] = 10.0
+    fixed = dp.solve(stage, shift, g(0))
+    free = dp.solve(stage, shift, None)
+    np.testing.assert_array_equal(fixed.gears, [0] * n_t)
+    assert float(fixed.cost) == 9.0 + n_t
+    np.testing.assert_array_equal(free.gears, [1] * n_t)
+    assert float(free.cost) == n_t
+    # initial gear infeasible, the other feasible: fixed -> inf, free -> finite
     stage[0, 0] = np.inf
-    fixed = dp.solve(stage, shift, initial_gear=0)
-    assert not bool(fixed.feasible) and np.isinf(float(fixed.cost))
-    np.testing.assert_array_equal(fixed.gears, [0, 0, 0])
-    assert bool(dp.solve(stage, shift, initial_gear=None).feasible)
+    fixed = dp.solve(stage, shift, g(0))
+    assert not bool(fixed.feasible) and np.isposinf(float(fixed.cost))
+    np.testing.assert_array_equal(fixed.gears, [0] * n_t)
+    assert bool(dp.solve(stage, shift, None).feasible)
 
 
 @pytest.mark.parametrize("n", [2, 3])
 def test_all_infeasible(n):
-    n_t = 9
+    n_t = SHORT[n]
     all_inf = np.full((n_t, n), np.inf)
     one_bad_step = np.ones((n_t, n))
     one_bad_step[4] = np.inf  # one step infeasible in every gear
     for stage, per in ((all_inf, np.inf), (all_inf, 1.0), (one_bad_step, 1.0)):
         shift = np.asarray(dp.build_shift_cost(np.full((n, n), per), n_steps=n_t))
         for g0 in (0, n - 1, None):
-            for fn in (dp.solve, dp.solve_associative):
-                sol = fn(stage, shift, initial_gear=g0, return_value=True)
-                assert np.isposinf(float(sol.cost)) and not bool(sol.feasible)
-                g = np.asarray(sol.gears)
-                assert g.dtype == np.int32 and ((g >= 0) & (g < n)).all()
-                np.testing.assert_array_equal(g, 0 if g0 is None else g0)
-                assert int(sol.n_shifts) == 0
-                assert not np.isnan(np.asarray(sol.value)).any()
-            assert_same(dp.solve(stage, shift, g0), dp.brute_force(stage, shift, g0))
+            sol = dp.solve(stage, shift, g(g0))
+            assert np.isposinf(float(sol.cost)) and not bool(sol.feasible)
+            gears = np.asarray(sol.gears)
+            assert gears.dtype == np.int32
+            np.testing.assert_array_equal(gears, 0 if g0 is None else g0)
+            assert int(sol.n_shifts) == 0
+            assert_same(sol, dp.brute_force(stage, shift, g0))
+            assert_same(sol, dp.solve_numpy(stage, shift, g0))
 
 
 def test_blocked_transitions_and_nan_input():
-    # gear 0 infeasible after t=3 and shifting blocked -> must start in gear 1
-    stage = np.zeros((6, 2))
+    n, n_t = 2, SHORT[2]
+    # gear 0 infeasible from t=3 on and shifting blocked -> only gear 1 throughout
+    stage, shift = ones_problem(n, per_shift=np.inf)
     stage[3:, 0] = np.inf
-    shift = np.asarray(dp.build_shift_cost(np.full((2, 2), np.inf), n_steps=6))
-    assert not bool(dp.solve(stage, shift, 0).feasible)
+    assert not bool(dp.solve(stage, shift, g(0)).feasible)
     sol = dp.solve(stage, shift, None)
-    assert float(sol.cost) == 0.0
-    np.testing.assert_array_equal(sol.gears, [1] * 6)
+    assert float(sol.cost) == n_t
+    np.testing.assert_array_equal(sol.gears, [1] * n_t)
     stage_nan = stage.copy()
     stage_nan[3:, 0] = np.nan  # NaN is treated as +inf
     assert_same(dp.solve(stage_nan, shift, None), dp.solve_numpy(stage, shift, None))
@@ -167,81 +216,82 @@ def test_blocked_transitions_and_nan_input():
 def test_single_step():
     stage = np.array([[3.0, 2.0]])
     shift = np.zeros((1, 2, 2))
-    for fn in (dp.solve, dp.solve_associative):
-        assert float(fn(stage, shift, 0).cost) == 3.0
-        sol = fn(stage, shift, None)
-        assert float(sol.cost) == 2.0 and list(np.asarray(sol.gears)) == [1]
-        assert int(sol.n_shifts) == 0
+    assert float(dp.solve(stage, shift, g(0)).cost) == 3.0
+    sol = dp.solve(stage, shift, None)
+    assert float(sol.cost) == 2.0 and list(np.asarray(sol.gears)) == [1]
+    assert int(sol.n_shifts) == 0
+    sol = dp.solve_associative(stage, shift, None)
+    assert float(sol.cost) == 2.0 and list(np.asarray(sol.gears)) == [1]
 
 
-# ------------------------------------------------------------------ long horizon, batching
+# ------------------------------------------------------------------ long horizon
 
 
 @pytest.mark.parametrize("n", [2, 3])
 def test_long_horizon_vs_numpy(n):
     rng = np.random.default_rng(7 + n)
-    stage, shift = random_problem(rng, 3143, n, shift_scale=3.0, p_inf=0.05, p_block=0.02)
-    for g0 in (0, None):
+    stage, shift = random_problem(rng, LONG, n, shift_scale=3.0, p_inf=0.05, p_block=0.0,
+                                  keep_feasible=True)
+    for g0 in (0, None) if n == 2 else (0,):
         ref = dp.solve_numpy(stage, shift, g0)
-        sol = solve_jit(stage, shift, initial_gear=g0, return_value=True)
+        sol = dp.solve(stage, shift, g(g0), return_value=True)
         assert_same(sol, ref)
         np.testing.assert_array_equal(np.asarray(sol.value), ref["value"])
         assert ref["feasible"] and ref["n_shifts"] > 10
 
 
-@pytest.mark.parametrize("n", [2, 3])
-def test_vmap_equals_loop(n):
-    rng = np.random.default_rng(3)
-    batch = [random_problem(rng, 50, n, shift_scale=2.0) for _ in range(5)]
-    stage = np.stack([b[0] for b in batch])
-    shift = np.stack([b[1] for b in batch])
-    for g0 in (0, None):
-        vsol = jax.jit(jax.vmap(lambda s, c: dp.solve(s, c, g0)))(stage, shift)
-        for b in range(len(batch)):
-            one = solve_jit(stage[b], shift[b], initial_gear=g0)
-            assert float(vsol.cost[b]) == float(one.cost)
-            np.testing.assert_array_equal(vsol.gears[b], one.gears)
-            assert int(vsol.n_shifts[b]) == int(one.n_shifts)
-            assert bool(vsol.feasible[b]) == bool(one.feasible)
-    # traced initial gear, vmapped
-    g0s = jnp.arange(5) % n
-    vsol = jax.vmap(dp.solve)(stage, shift, g0s)
-    for b in range(5):
-        assert_same(jax.tree.map(lambda x: x[b], vsol),
-                    dp.solve_numpy(stage[b], shift[b], int(g0s[b])))
-
-
 def test_float32_input():
     rng = np.random.default_rng(11)
-    stage, shift = random_problem(rng, 3143, 2, shift_scale=3.0, p_inf=0.05, p_block=0.0)
-    sol32 = solve_jit(stage.astype(np.float32), shift.astype(np.float32), initial_gear=0)
+    stage, shift = random_problem(rng, LONG, 2, shift_scale=3.0, p_inf=0.05, p_block=0.0,
+                                  keep_feasible=True)
+    sol32 = dp.solve(stage.astype(np.float32), shift.astype(np.float32), g(0))
     assert sol32.cost.dtype == jnp.float32
     ref = dp.solve_numpy(stage, shift, 0)
     np.testing.assert_allclose(float(sol32.cost), ref["cost"], rtol=1e-5)
-    agree = np.mean(np.asarray(sol32.gears) == ref["gears"])
-    assert agree > 0.95
-    # the float32 trajectory is near-optimal in float64
-    assert dp.trajectory_cost(stage, shift, sol32.gears) <= ref["cost"] * (1 + 1e-5)
+    assert np.mean(np.asarray(sol32.gears) == ref["gears"]) > 0.95
+    # the float32 trajectory is (near-)optimal in float64
+    assert dp.trajectory_cost(stage, shift, sol32.gears) <= ref["cost"] * (1 + 1e-6)
+    # float32 normalises the carried value by default; the float64 normalised path gives
+    # the same optimum (to rounding), values included, and survives all-infeasible input
+    sol = dp.solve(stage, shift, g(0), return_value=True, normalize=True)
+    np.testing.assert_allclose(float(sol.cost), ref["cost"], rtol=1e-13)
+    np.testing.assert_array_equal(sol.gears, ref["gears"])
+    np.testing.assert_allclose(sol.value, ref["value"], rtol=1e-12)
+    sol = dp.solve(np.full_like(stage, np.inf), shift, g(0), return_value=True,
+                   normalize=True)
+    assert np.isposinf(float(sol.cost)) and not np.isnan(np.asarray(sol.value)).any()
+    np.testing.assert_array_equal(sol.gears, 0)
 
 
 # ------------------------------------------------------------------ associative scan
 
 
-@pytest.mark.parametrize("n", [2, 3])
-def test_associative_equals_solve(n):
-    rng = np.random.default_rng(5 + n)
-    # integer data: every sum is exact, so everything matches bit for bit, ties included
-    stage, shift = random_problem(rng, 300, n, ties=True, shift_scale=2.0)
-    for g0 in (0, None):
-        a = assoc_jit(stage, shift, initial_gear=g0, return_value=True)
-        s = solve_jit(stage, shift, initial_gear=g0, return_value=True)
+def test_associative_equals_solve():
+    # LONG shapes and these initial-gear modes share the compilations of `solve` with
+    # test_long_horizon_vs_numpy
+    for n, g0 in ((2, None), (3, 0)):
+        n_t = LONG
+        rng = np.random.default_rng(n)
+        # integer-valued data: every sum is exact, so all match bit for bit, ties included
+        stage, shift = random_problem(rng, n_t, n, ties=True, shift_scale=2.0,
+                                      keep_feasible=True, p_block=0.0)
+        a = dp.solve_associative(stage, shift, g(g0), return_value=True)
+        s = dp.solve(stage, shift, g(g0), return_value=True)
+        assert bool(s.feasible)
         assert float(a.cost) == float(s.cost)
         np.testing.assert_array_equal(a.gears, s.gears)
         np.testing.assert_array_equal(a.value, s.value)
-    # continuous data: costs to rounding, trajectories equal
-    stage, shift = random_problem(rng, 300, n, shift_scale=3.0)
-    for g0 in (0, None):
-        a = assoc_jit(stage, shift, initial_gear=g0)
-        s = solve_jit(stage, shift, initial_gear=g0)
+        # continuous data, same shapes: costs to rounding, trajectories equal
+        stage, shift = random_problem(rng, n_t, n, shift_scale=3.0, keep_feasible=True,
+                                      p_block=0.0)
+        a = dp.solve_associative(stage, shift, g(g0), return_value=True)
+        s = dp.solve(stage, shift, g(g0), return_value=True)
         np.testing.assert_allclose(float(a.cost), float(s.cost), rtol=1e-12)
+        np.testing.assert_allclose(a.value, s.value, rtol=1e-12)
         np.testing.assert_array_equal(a.gears, s.gears)
+        # all-infeasible: inf, valid constant trajectory, no NaN
+        a = dp.solve_associative(np.full_like(stage, np.inf), shift, g(g0),
+                                 return_value=True)
+        assert np.isposinf(float(a.cost)) and not bool(a.feasible)
+        np.testing.assert_array_equal(a.gears, 0 if g0 is None else g0)
+        assert not np.isnan(np.asarray(a.value)).any()

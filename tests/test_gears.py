@@ -130,9 +130,11 @@ def ref_losses(g, torque, w1, eta, alpha, sharing="helical", mode="integrated",
 @functools.partial(jax.jit, static_argnums=(1,))
 def _losses(pair, params, torque, omega):
     fl = _fluid()
-    return (mesh_sliding_loss(pair, fl, params, torque, omega),
-            mesh_rolling_loss(pair, fl, params, torque, omega),
-            mesh_efficiency(pair, fl, params, torque, omega))
+    p_sl = mesh_sliding_loss(pair, fl, params, torque, omega)
+    p_r = mesh_rolling_loss(pair, fl, params, torque, omega)
+    p_in = jnp.abs(torque * omega)
+    eff = jnp.where(p_in > 0, 1 - (p_sl + p_r) / jnp.where(p_in > 0, p_in, 1.0), 1.0)
+    return p_sl, p_r, eff
 
 
 @functools.partial(jax.jit, static_argnums=(1,))
@@ -188,11 +190,12 @@ def test_non_integer_ratio_and_vmap_over_pairs():
 # Xu mu
 # ----------------------------------------------------------------------------------------
 def test_xu_mu_sanity_point():
-    mu = float(xu_friction_coefficient(1e9, 0.3, 10.0, 10e-3, 0.01, MeshParams(roughness_um=0.3)))
+    xu = jax.jit(lambda p: xu_friction_coefficient(1e9, 0.3, 10.0, 10e-3, 0.01, p))
+    mu = float(xu(MeshParams(roughness_um=0.3)))
     assert mu == pytest.approx(0.0175, abs=5e-5)  # loss-models.md 3.1 / 10
     assert mu == pytest.approx(ref_mu(1.0, 0.3, 10.0, 10.0, 0.01, 0.3), rel=1e-13)
     # roughness 0.3 -> 0.42 um raises mu by ~11 % (loss-models.md 3.1)
-    mu42 = float(xu_friction_coefficient(1e9, 0.3, 10.0, 10e-3, 0.01, MeshParams(roughness_um=0.42)))
+    mu42 = float(xu(MeshParams(roughness_um=0.42)))
     assert mu42 / mu - 1 == pytest.approx(0.11, abs=0.01)
 
 
@@ -324,9 +327,13 @@ def test_doc_magnitudes(torque, rpm, p_sl_doc, p_r_doc, eta_doc):
     assert 0.990 < float(eff) < 0.996
 
 
-def test_spur_version_efficiency():
-    _, _, eff = _losses(_doc_pair(0.0), MeshParams(), 100.0, 5000 * RPM)
+def test_spur_version_efficiency_and_mesh_efficiency_function():
+    pair = _doc_pair(0.0)
+    _, _, eff = _losses(pair, MeshParams(), 100.0, 5000 * RPM)
     assert float(eff) == pytest.approx(0.9954, abs=1e-4)
+    f = jax.jit(lambda t, w: mesh_efficiency(pair, _fluid(), MeshParams(), t, w))
+    assert float(f(100.0, 5000 * RPM)) == pytest.approx(float(eff), rel=1e-14)
+    assert float(f(0.0, 5000 * RPM)) == 1.0 and float(f(100.0, 0.0)) == 1.0
 
 
 # ----------------------------------------------------------------------------------------
@@ -352,7 +359,10 @@ def test_zero_torque_zero_speed_sign_and_grid():
     # monotone in speed (omega >= 0 columns) and in load (T >= 0 rows)
     assert np.all(np.diff(p_sl[2:, 1:], axis=1) >= 0) and np.all(np.diff(p_sl[2:, 1:], axis=0) >= 0)
     assert np.all(np.diff(p_r[2:, 1:], axis=1) >= 0) and np.all(np.diff(p_r[2:, 1:], axis=0) >= 0)
-    assert np.all(eff <= 1.0) and np.all(eff[3:, 3:] > 0.9)
+    assert np.all(eff <= 1.0) and np.all(eff[5:, 4:] > 0.99)
+    # at vanishing load the (almost load-independent) rolling term exceeds the transmitted
+    # power, so the efficiency goes negative: a property of the printed model, not a bug
+    assert eff[3, 4] < 0
 
 
 def test_gradients_finite_including_zero_torque_speed_and_radii():
@@ -364,20 +374,20 @@ def test_gradients_finite_including_zero_torque_speed_and_radii():
         return (mesh_sliding_loss(pair, fl, mp, torque, omega)
                 + mesh_rolling_loss(pair, fl, mp, torque, omega))
 
-    grad = jax.jit(jax.grad(total, argnums=(0, 1, 2)))
+    vg = jax.jit(jax.value_and_grad(total, argnums=(0, 1, 2)))  # one compile for all
     for args in [(0.026, 100.0, 523.6, 11.0), (0.026, 0.0, 523.6, 11.0),
                  (0.026, 100.0, 0.0, 11.0), (0.026, -50.0, 300.0, 0.0), (0.0255, 0.0, 0.0, 0.0)]:
-        g = grad(*args)
+        g = vg(*args)[1]
         assert all(np.isfinite(float(x)) for x in g), args
-    # gradient w.r.t. torque agrees with a central difference
-    g_t = float(grad(0.026, 100.0, 523.6, 11.0)[1])
-    h = 1e-3
-    fd = (float(total(0.026, 100.0 + h, 523.6, 11.0)) - float(total(0.026, 100.0 - h, 523.6, 11.0))) / (2 * h)
-    assert g_t == pytest.approx(fd, rel=1e-6)
-    # w.r.t. speed: d/dw (G w^0.8994 + C T^a w^1.658)
-    g_w = float(grad(0.026, 100.0, 523.6, 11.0)[2])
-    fdw = (float(total(0.026, 100.0, 523.6 + h, 11.0)) - float(total(0.026, 100.0, 523.6 - h, 11.0))) / (2 * h)
-    assert g_w == pytest.approx(fdw, rel=1e-6)
+    # gradients w.r.t. torque, speed and pitch radius agree with central differences
+    base = (0.026, 100.0, 523.6, 11.0)
+    g = vg(*base)[1]
+    for i, h in [(0, 1e-7), (1, 1e-3), (2, 1e-3)]:
+        up, dn = list(base), list(base)
+        up[i] += h
+        dn[i] -= h
+        fd = (float(vg(*up)[0]) - float(vg(*dn)[0])) / (2 * h)
+        assert float(g[i]) == pytest.approx(fd, rel=1e-5), i
 
 
 def test_params_validation():

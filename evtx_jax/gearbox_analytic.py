@@ -1,0 +1,342 @@
+"""The analytic gearbox: every component's loss, assembled (paper "Full Gearbox Model").
+
+For a design (ratios) the gearbox is laid out by :func:`evtx_jax.layout.design_gearbox`;
+with gear e engaged, input speed omega and mesh torque T at the input, the loss is::
+
+    P_gb,loss = sum_pairs in path (P_sl + P_r)                   (Xu 2007, gears.py)
+              + sum_members spin(omega_member)                   (churning + windage, all pairs,
+                                                                  idle ones included)
+              + sum_shafts (2 P_b,k + P_s,k)                     (SKF, bearings.py; shafts)
+              + P_cl (dry clutch windage) + P_syn (idle gears)   (N >= 2)
+
+(the paper's J v a / r_w^2 term is the drivetrain inertia, handled in powertrain.py
+with the layout's inertias). The members' speeds come from the layout: pinions of all
+pairs turn with the input shaft; the driven gear j turns at omega / gamma_j; the
+synchronizer of an idle gear j slips at omega |1/gamma_e - 1/gamma_j|.
+
+Backward use of forward models. The loss depends on the torque the meshes carry, which
+is the load plus the loss itself. ``backward_iterations`` fixed-point steps are taken::
+
+    T^(0) = T_load,   T^(i+1) = T_load + P_loss(omega, T^(i)) / omega
+
+(driving: the pinion carries more than the load; braking: less). One step (default)
+changes the loss by O(loss/load)^2 ~ 1e-4 of itself (measured in docs/models.md).
+
+Evaluation (``evaluation``):
+
+* ``"tables"`` (default, fast): the exact separable structure of the models is used.
+  With the oil temperature fixed, every term is f(omega) g(T): sliding G(T) omega^(1+b6),
+  rolling C |T|^0.0126 omega^1.658, bearings k_r(omega) F^0.54 + k_s(omega) F^(5/3) +
+  drag(omega), F proportional to |T|; churning, windage and drag depend on omega only.
+  ``prepare`` tabulates per design and gear the speed functions (spin power, bearing
+  rolling and sliding coefficients) on ``n_speed_nodes`` uniform nodes in [0, omega_max]
+  and the mesh-sliding G of each pair on ``n_torque_nodes`` nodes uniform in
+  sqrt(T); ``loss`` interpolates linearly. The rest is closed form.
+* ``"direct"``: every component model evaluated at the operating point (float64
+  reference for the tables; slow).
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from .bearings import BearingParams, bearing_loss_terms
+from .churning import ChurningParams, disc_windage_loss, gear_spin_loss, shaft_churning_loss
+from .clutch import ClutchParams
+from .gearbox import AbstractGearbox, GearboxState
+from .gears import (GearPair, MeshParams, mesh_rolling_coefficient, mesh_sliding_torque_factor,
+                    rolling_exponents, sliding_speed_exponent)
+from .layout import GearboxLayout, LayoutParams, design_gearbox
+from .oil import OIL_PRESETS, Fluid, Oil, air_state, oil_state
+from .synchronizer import SynchronizerParams, synchronizer_loss
+
+__all__ = ["AnalyticGearbox", "AnalyticTables", "build_analytic_gearbox", "IMMERSION_RULES"]
+
+IMMERSION_RULES = ("final_drive", "all_gears", "none")
+_BEARING_EXP_ROLL = 0.54
+_BEARING_EXP_SLIDE = 5.0 / 3.0
+
+
+class AnalyticTables(eqx.Module):
+    """Per-design precomputation of the analytic model (see module docstring)."""
+
+    layout: GearboxLayout
+    speed_nodes_max: Float[Array, ""]
+    speed_table: Float[Array, "N ns 3"]      # [P_spin, K_roll, K_slide] per gear and node
+    torque_ref: Float[Array, " P"]           # table range of each pair's pinion torque
+    g_table: Float[Array, "P nt"]            # sliding G of each pair on sqrt-uniform nodes
+    roll_coef: Float[Array, " P"]            # rolling C of each pair
+
+
+class AnalyticGearbox(AbstractGearbox):
+    """Component-wise analytic gearbox loss model (paper, Transmission + Appendix).
+
+    Attributes:
+        n_gears: number of gears (static).
+        layout: :class:`~evtx_jax.layout.LayoutParams` (sizing rules, clutch,
+            synchronizer and bearing parameters, pinion teeth).
+        mesh: :class:`~evtx_jax.gears.MeshParams`.
+        churning: :class:`~evtx_jax.churning.ChurningParams`.
+        oil: :class:`~evtx_jax.oil.Oil`.
+        temperature_k: gearbox (oil and air) temperature [K] (paper: 80 C).
+        oil_level: immersion depth h of the dipping gears [m] (paper: 0.025 m).
+        max_motor_torque: T_m,max [N m] (sizes shafts and clutch).
+        immersion: which members dip by ``oil_level`` (static): ``"final_drive"``
+            (default: the final-drive gear, the lowest member of a reducer), ``"all_gears"``
+            (every gear and pinion), ``"none"`` (windage only).
+        evaluation: ``"tables"`` or ``"direct"`` (static).
+        backward_iterations: fixed-point steps for the mesh torque (static).
+        n_speed_nodes, n_torque_nodes: table sizes (static).
+    """
+
+    n_gears: int = eqx.field(static=True)
+    layout: LayoutParams
+    mesh: MeshParams
+    churning: ChurningParams
+    oil: Oil
+    temperature_k: Float[Array, ""]
+    oil_level: Float[Array, ""]
+    max_motor_torque: Float[Array, ""]
+    max_input_speed: Float[Array, ""]
+    immersion: str = eqx.field(static=True, default="final_drive")
+    evaluation: str = eqx.field(static=True, default="tables")
+    backward_iterations: int = eqx.field(static=True, default=1)
+    n_speed_nodes: int = eqx.field(static=True, default=256)
+    n_torque_nodes: int = eqx.field(static=True, default=96)
+
+    def __check_init__(self):
+        if self.immersion not in IMMERSION_RULES:
+            raise ValueError(f"gearbox.immersion must be one of {IMMERSION_RULES}, got {self.immersion!r}")
+        if self.evaluation not in ("tables", "direct"):
+            raise ValueError(f"gearbox.evaluation must be 'tables' or 'direct', got {self.evaluation!r}")
+
+    # ---------------------------------------------------------------- helpers
+    def _fluids(self) -> tuple[Fluid, Fluid]:
+        return oil_state(self.oil, self.temperature_k), air_state(self.temperature_k)
+
+    def _pairs(self, lay: GearboxLayout) -> GearPair:
+        return GearPair(r_p1=lay.r_p1, u=lay.ratio, z1=lay.z1, b=jnp.minimum(lay.b1, lay.b2),
+                        beta=jnp.broadcast_to(lay.helix_angle, lay.r_p1.shape),
+                        alpha_n=jnp.broadcast_to(lay.pressure_angle_n, lay.r_p1.shape))
+
+    def _depths(self, lay: GearboxLayout):
+        """Immersion depth [m] of each pinion and gear, shapes (N+1,)."""
+        z = jnp.zeros_like(lay.r_p1)
+        h = self.oil_level
+        if self.immersion == "none":
+            return z, z
+        if self.immersion == "all_gears":
+            return z + h, z + h
+        return z, z.at[-1].set(h)
+
+    def _spin_and_bearing(self, lay: GearboxLayout, e, omega):
+        """Speed-only parts in gear e at input speed omega (any shape):
+        (P_spin, K_roll, K_slide) with bearing load parts K * |T|^exp."""
+        oil_f, air_f = self._fluids()
+        d_p, d_g = self._depths(lay)
+        w = omega[..., None]
+        wp = w * lay.pinion_speed_coef[e]          # (..., N+1)
+        wg = w * lay.gear_speed_coef[e]
+        spin = jnp.sum(gear_spin_loss(oil_f, air_f, lay.b1, lay.r_a1, lay.r_f1, lay.z1, wp, d_p,
+                                      self.churning), axis=-1)
+        spin += jnp.sum(gear_spin_loss(oil_f, air_f, lay.b2, lay.r_a2, lay.r_f2, lay.z2, wg, d_g,
+                                       self.churning), axis=-1)
+        ws = w * lay.shaft_speed_coef[e]           # (..., 3)
+        spin += jnp.sum(shaft_churning_loss(oil_f, lay.shaft_radius, lay.shaft_length, ws,
+                                            jnp.zeros_like(lay.shaft_radius)), axis=-1)
+        k_roll, k_slide, p_drag = bearing_loss_terms(lay.bearing, self.layout.bearing,
+                                                     oil_f.kinematic_viscosity, ws)
+        nb = self.layout.bearings_per_shaft
+        coef = lay.bearing_load_coef[e]            # (3,)
+        spin += nb * jnp.sum(p_drag, axis=-1)
+        kr = nb * jnp.sum(k_roll * coef ** _BEARING_EXP_ROLL, axis=-1)
+        ks = nb * jnp.sum(k_slide * coef ** _BEARING_EXP_SLIDE, axis=-1)
+        if self.n_gears > 1:
+            spin += disc_windage_loss(air_f, lay.clutch_width, lay.clutch_r_o, omega, self.churning)
+            # idle gears: the synchronizer hub turns with shaft 2, the loose gear at w/gamma_j
+            w_hub = omega * lay.shaft_speed_coef[e, 1]
+            w_idle = w * lay.gear_speed_coef[e, : self.n_gears]       # (..., N)
+            p_syn = synchronizer_loss(self.layout.synchronizer, oil_f.kinematic_viscosity,
+                                      oil_f.density, w_hub[..., None], w_idle,
+                                      diameter=jnp.mean(lay.syn_diameter))
+            idle = jnp.arange(self.n_gears) != e
+            spin += jnp.sum(jnp.where(idle, p_syn, 0.0), axis=-1)
+        return spin, kr, ks
+
+    def _mesh_direct(self, lay, e, omega, torque):
+        oil_f, _ = self._fluids()
+        pairs = self._pairs(lay)
+        n = self.n_gears
+        t = jnp.abs(torque)
+        sel = lambda p, j: jax.tree_util.tree_map(lambda x: x[j], p)  # noqa: E731
+        pe, pf = sel(pairs, e), sel(pairs, n)
+        ge = lay.ratios[e]
+        ex = sliding_speed_exponent(self.mesh)
+        a_t, a_w = rolling_exponents(self.mesh)
+        w_fd = omega / ge
+        p = (mesh_sliding_torque_factor(pe, oil_f, self.mesh, t) * _pw(omega, ex)
+             + mesh_sliding_torque_factor(pf, oil_f, self.mesh, t * ge) * _pw(w_fd, ex))
+        p += (mesh_rolling_coefficient(pe, oil_f, self.mesh) * _pw(t, a_t) * _pw(omega, a_w)
+              + mesh_rolling_coefficient(pf, oil_f, self.mesh) * _pw(t * ge, a_t) * _pw(w_fd, a_w))
+        return p
+
+    def _mesh_tables(self, tab: AnalyticTables, e, omega, torque):
+        lay = tab.layout
+        n = self.n_gears
+        t = jnp.abs(torque)
+        ge = lay.ratios[e]
+        ex = sliding_speed_exponent(self.mesh)
+        a_t, a_w = rolling_exponents(self.mesh)
+        w_fd = omega / ge
+        g_e = _interp_sqrt(tab.g_table[e], tab.torque_ref[e], t)
+        g_f = _interp_sqrt(tab.g_table[n], tab.torque_ref[n], t * ge)
+        p = g_e * _pw(omega, ex) + g_f * _pw(w_fd, ex)
+        p += (tab.roll_coef[e] * _pw(t, a_t) * _pw(omega, a_w)
+              + tab.roll_coef[n] * _pw(t * ge, a_t) * _pw(w_fd, a_w))
+        return p
+
+    # ---------------------------------------------------------------- interface
+    def prepare(self, ratios, final_drive) -> GearboxState:
+        lay = design_gearbox(self.layout, ratios, final_drive, self.max_motor_torque)
+        extras = lay
+        if self.evaluation == "tables":
+            extras = self._tables(lay)
+        return GearboxState(mass_kg=lay.mass_total, inertia_wheel=lay.inertia_wheel,
+                            inertia_in=lay.inertia_in, inertia_out=lay.inertia_out,
+                            actuation_energy=lay.actuation_energy, extras=extras)
+
+    def _tables(self, lay: GearboxLayout) -> AnalyticTables:
+        oil_f, _ = self._fluids()
+        n = self.n_gears
+        wmax = self.max_input_speed * 1.05
+        nodes = jnp.linspace(0.0, 1.0, self.n_speed_nodes) * wmax
+        rows = []
+        for e in range(n):
+            spin, kr, ks = self._spin_and_bearing(lay, e, nodes)
+            rows.append(jnp.stack([spin, kr, ks], axis=-1))
+        speed_table = jnp.stack(rows)                          # (N, ns, 3)
+        pairs = self._pairs(lay)
+        tmax = self.max_motor_torque * 1.5
+        torque_ref = jnp.concatenate([jnp.full((n,), 1.0) * tmax,
+                                      (tmax * jnp.max(lay.ratios))[None]])
+        u = jnp.linspace(0.0, 1.0, self.n_torque_nodes)
+        t_nodes = torque_ref[:, None] * u[None, :] ** 2        # (P, nt)
+        g = jax.vmap(lambda p, tn: mesh_sliding_torque_factor(p, oil_f, self.mesh, tn))(pairs, t_nodes)
+        roll = jax.vmap(lambda p: mesh_rolling_coefficient(p, oil_f, self.mesh))(pairs)
+        return AnalyticTables(layout=lay, speed_nodes_max=wmax, speed_table=speed_table,
+                              torque_ref=torque_ref, g_table=g, roll_coef=roll)
+
+    def _loss_at(self, state, e, omega, torque_load):
+        extras = state.extras
+        if self.evaluation == "tables":
+            tab = extras
+            row = _interp_uniform(tab.speed_table[e], tab.speed_nodes_max, omega)   # (..., 3)
+            spin, kr, ks = row[..., 0], row[..., 1], row[..., 2]
+            mesh = lambda t: self._mesh_tables(tab, e, omega, t)  # noqa: E731
+        else:
+            lay = extras
+            spin, kr, ks = self._spin_and_bearing(lay, e, omega)
+            mesh = lambda t: self._mesh_direct(lay, e, omega, t)  # noqa: E731
+
+        def load_part(t):
+            ta = jnp.abs(t)
+            return mesh(t) + kr * _pw(ta, _BEARING_EXP_ROLL) + ks * _pw(ta, _BEARING_EXP_SLIDE)
+
+        moving = omega > 1e-9
+        safe_w = jnp.where(moving, omega, 1.0)
+        t = torque_load
+        loss = spin + load_part(t)
+        for _ in range(self.backward_iterations):
+            t = torque_load + jnp.where(moving, loss / safe_w, 0.0)
+            loss = spin + load_part(t)
+        return jnp.where(moving, jnp.maximum(loss, 0.0), 0.0)
+
+    def loss(self, state, gear, omega_in, torque_load):
+        omega_in = jnp.asarray(omega_in)
+        torque_load = jnp.asarray(torque_load)
+        if self.n_gears == 1:
+            return self._loss_at(state, 0, omega_in, torque_load)
+        branches = [lambda s, w, t, e=e: self._loss_at(s, e, w, t) for e in range(self.n_gears)]
+        return jax.lax.switch(jnp.clip(gear, 0, self.n_gears - 1), branches, state, omega_in,
+                              torque_load)
+
+    def layout_of(self, ratios, final_drive) -> GearboxLayout:
+        return design_gearbox(self.layout, ratios, final_drive, self.max_motor_torque)
+
+
+def _pw(x, p):
+    """|x|**p with 0 at x = 0 (finite gradient)."""
+    x = jnp.abs(x)
+    pos = x > 0
+    return jnp.where(pos, jnp.where(pos, x, 1.0) ** p, 0.0)
+
+
+def _interp_uniform(table, xmax, x):
+    """Linear interpolation of ``table`` (n, k) on n uniform nodes in [0, xmax] (clamped)."""
+    n = table.shape[0]
+    f = jnp.clip(x / xmax * (n - 1), 0.0, n - 1.0)
+    i = jnp.clip(jnp.floor(f).astype(jnp.int32), 0, n - 2)
+    w = (f - i)[..., None]
+    return table[i] * (1.0 - w) + table[i + 1] * w
+
+
+def _interp_sqrt(table, tref, t):
+    """Linear interpolation in u = sqrt(t / tref) on uniform u nodes (clamped at the ends;
+    beyond tref the table's last slope is extended in t, G being nearly linear there)."""
+    n = table.shape[0]
+    u = jnp.sqrt(jnp.clip(t / tref, 0.0, 1.0))
+    f = u * (n - 1)
+    i = jnp.clip(jnp.floor(f).astype(jnp.int32), 0, n - 2)
+    w = f - i
+    g = table[i] * (1.0 - w) + table[i + 1] * w
+    # linear extrapolation in t above tref
+    t_last = tref
+    t_prev = tref * ((n - 2) / (n - 1)) ** 2
+    slope = (table[-1] - table[-2]) / (t_last - t_prev)
+    return jnp.where(t > tref, table[-1] + slope * (t - tref), g)
+
+
+def build_analytic_gearbox(cfg: dict, *, n_gears: int, max_motor_torque: float,
+                           pinion_teeth: int, max_input_speed: float = 1047.2) -> AnalyticGearbox:
+    """The analytic gearbox of a ``conf/gearbox/analytic.yaml`` block (plain dict)."""
+    c = dict(cfg)
+    oil_cfg = c.get("oil", "ev_fluid_id3")
+    if isinstance(oil_cfg, str):
+        if oil_cfg not in OIL_PRESETS:
+            raise ValueError(f"gearbox.oil={oil_cfg!r}: choose one of {sorted(OIL_PRESETS)} or "
+                             "give nu40_mm2s, nu100_mm2s, rho15_kgm3, base")
+        oil = OIL_PRESETS[oil_cfg]
+    else:
+        o = dict(oil_cfg)
+        oil = Oil.from_viscosity_grades(float(o["nu40_mm2s"]), float(o["nu100_mm2s"]),
+                                        float(o.get("rho15_kgm3", 850.0)),
+                                        base=str(o.get("base", "mineral")))
+    lay = dict(c.get("layout") or {})
+    cl = dict(c.get("clutch") or {})
+    sy = dict(c.get("synchronizer") or {})
+    be = dict(c.get("bearing") or {})
+    ch = dict(c.get("churning") or {})
+    me = dict(c.get("mesh") or {})
+    layout = LayoutParams(
+        pinion_teeth=int(pinion_teeth),
+        clutch=ClutchParams(**cl), synchronizer=SynchronizerParams(**sy),
+        bearing=BearingParams(**be), **lay)
+    temp_c = float(c.get("temperature_c", 80.0))
+    if float(c.get("oil_level_m", 0.025)) < 0:
+        raise ValueError(f"gearbox.oil_level_m must be >= 0, got {c.get('oil_level_m')}")
+    return AnalyticGearbox(
+        n_gears=int(n_gears), layout=layout, mesh=MeshParams(**me),
+        churning=ChurningParams(theta_oil=temp_c, **ch), oil=oil,
+        temperature_k=jnp.asarray(temp_c + 273.15),
+        oil_level=jnp.asarray(float(c.get("oil_level_m", 0.025))),
+        max_motor_torque=jnp.asarray(float(max_motor_torque)),
+        max_input_speed=jnp.asarray(float(max_input_speed)),
+        immersion=str(c.get("immersion", "final_drive")),
+        evaluation=str(c.get("evaluation", "tables")),
+        backward_iterations=int(c.get("backward_iterations", 1)),
+        n_speed_nodes=int(c.get("n_speed_nodes", 256)),
+        n_torque_nodes=int(c.get("n_torque_nodes", 96)),
+    )
