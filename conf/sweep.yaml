@@ -1,7 +1,7 @@
 # Exhaustive design sweep: python -m evtx_jax.sweep +vehicle=leaf [overrides]
 defaults:
   - _self_
-  - transmission: fgt
+  - transmission: 2gt
   - gearbox: analytic
   - cycle: cadc
   - constraints: paper
@@ -12,7 +12,7 @@ defaults:
 vehicle_file: null
 
 sweep:
-  chunk_size: 256        # designs per compiled batch (bounds memory)
+  chunk_size: 512        # designs per compiled batch (bounds memory)
   precision: float32     # float32 | float64
   resume: true           # reuse chunk checkpoints found in the run directory
   checkpoint: true       # write one checkpoint per chunk

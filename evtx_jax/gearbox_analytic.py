@@ -104,8 +104,8 @@ class AnalyticGearbox(AbstractGearbox):
     immersion: str = eqx.field(static=True, default="final_drive")
     evaluation: str = eqx.field(static=True, default="tables")
     backward_iterations: int = eqx.field(static=True, default=1)
-    n_speed_nodes: int = eqx.field(static=True, default=256)
-    n_torque_nodes: int = eqx.field(static=True, default=96)
+    n_speed_nodes: int = eqx.field(static=True, default=96)
+    n_torque_nodes: int = eqx.field(static=True, default=32)
 
     def __check_init__(self):
         if self.immersion not in IMMERSION_RULES:
@@ -183,19 +183,23 @@ class AnalyticGearbox(AbstractGearbox):
               + mesh_rolling_coefficient(pf, oil_f, self.mesh) * _pw(t * ge, a_t) * _pw(w_fd, a_w))
         return p
 
-    def _mesh_tables(self, tab: AnalyticTables, e, omega, torque):
+    def _mesh_tables(self, tab: AnalyticTables, e, log_w, torque, log_t):
+        """Mesh sliding + rolling of the engaged pair and the final drive (tables).
+
+        Speed powers are shared through log(omega); (omega/g)^p = omega^p g^-p."""
         lay = tab.layout
         n = self.n_gears
         t = jnp.abs(torque)
         ge = lay.ratios[e]
         ex = sliding_speed_exponent(self.mesh)
         a_t, a_w = rolling_exponents(self.mesh)
-        w_fd = omega / ge
         g_e = _interp_sqrt(tab.g_table[e], tab.torque_ref[e], t)
         g_f = _interp_sqrt(tab.g_table[n], tab.torque_ref[n], t * ge)
-        p = g_e * _pw(omega, ex) + g_f * _pw(w_fd, ex)
-        p += (tab.roll_coef[e] * _pw(t, a_t) * _pw(omega, a_w)
-              + tab.roll_coef[n] * _pw(t * ge, a_t) * _pw(w_fd, a_w))
+        w_ex = jnp.exp(ex * log_w)
+        w_aw = jnp.exp(a_w * log_w)
+        t_at = jnp.exp(a_t * log_t)
+        p = (g_e + g_f * ge ** (-ex)) * w_ex
+        p += (tab.roll_coef[e] + tab.roll_coef[n] * ge ** (a_t - a_w)) * t_at * w_aw
         return p
 
     # ---------------------------------------------------------------- interface
@@ -231,22 +235,31 @@ class AnalyticGearbox(AbstractGearbox):
 
     def _loss_at(self, state, e, omega, torque_load):
         extras = state.extras
+        moving = omega > 1e-9
+        safe_w = jnp.where(moving, omega, 1.0)
         if self.evaluation == "tables":
             tab = extras
             row = _interp_uniform(tab.speed_table[e], tab.speed_nodes_max, omega)   # (..., 3)
             spin, kr, ks = row[..., 0], row[..., 1], row[..., 2]
-            mesh = lambda t: self._mesh_tables(tab, e, omega, t)  # noqa: E731
+            log_w = jnp.log(safe_w)
+
+            def load_part(t):
+                ta = jnp.abs(t)
+                pos = ta > 0
+                log_t = jnp.log(jnp.where(pos, ta, 1.0))
+                lp = (self._mesh_tables(tab, e, log_w, ta, log_t)
+                      + kr * jnp.exp(_BEARING_EXP_ROLL * log_t)
+                      + ks * jnp.exp(_BEARING_EXP_SLIDE * log_t))
+                return jnp.where(pos, lp, 0.0)
         else:
             lay = extras
             spin, kr, ks = self._spin_and_bearing(lay, e, omega)
-            mesh = lambda t: self._mesh_direct(lay, e, omega, t)  # noqa: E731
 
-        def load_part(t):
-            ta = jnp.abs(t)
-            return mesh(t) + kr * _pw(ta, _BEARING_EXP_ROLL) + ks * _pw(ta, _BEARING_EXP_SLIDE)
+            def load_part(t):
+                ta = jnp.abs(t)
+                return (self._mesh_direct(lay, e, omega, t) + kr * _pw(ta, _BEARING_EXP_ROLL)
+                        + ks * _pw(ta, _BEARING_EXP_SLIDE))
 
-        moving = omega > 1e-9
-        safe_w = jnp.where(moving, omega, 1.0)
         t = torque_load
         loss = spin + load_part(t)
         for _ in range(self.backward_iterations):
@@ -259,6 +272,8 @@ class AnalyticGearbox(AbstractGearbox):
         torque_load = jnp.asarray(torque_load)
         if self.n_gears == 1:
             return self._loss_at(state, 0, omega_in, torque_load)
+        if isinstance(gear, int):
+            return self._loss_at(state, gear, omega_in, torque_load)
         branches = [lambda s, w, t, e=e: self._loss_at(s, e, w, t) for e in range(self.n_gears)]
         return jax.lax.switch(jnp.clip(gear, 0, self.n_gears - 1), branches, state, omega_in,
                               torque_load)
@@ -337,6 +352,6 @@ def build_analytic_gearbox(cfg: dict, *, n_gears: int, max_motor_torque: float,
         immersion=str(c.get("immersion", "final_drive")),
         evaluation=str(c.get("evaluation", "tables")),
         backward_iterations=int(c.get("backward_iterations", 1)),
-        n_speed_nodes=int(c.get("n_speed_nodes", 256)),
-        n_torque_nodes=int(c.get("n_torque_nodes", 96)),
+        n_speed_nodes=int(c.get("n_speed_nodes", 96)),
+        n_torque_nodes=int(c.get("n_torque_nodes", 32)),
     )

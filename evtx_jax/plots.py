@@ -136,7 +136,8 @@ def _operating_points_figure(problem, teeth, ts, extra_gearbox=True):
     n = problem.n_gears
     has_gb = extra_gearbox and gearbox_maps.supports(problem.gearbox)
     ncol = (n if has_gb else 0) + 1
-    fig, axes = plt.subplots(1, ncol, figsize=(5.2 * ncol, 4.2), squeeze=False)
+    fig, axes = plt.subplots(1, ncol, figsize=(5.6 * ncol, 4.4), squeeze=False,
+                             layout="constrained")
     axes = axes[0]
     om, tq, g = np.asarray(ts.omega_m), np.asarray(ts.torque_m), np.asarray(ts.gear)
     moving = om > 1e-3
@@ -144,7 +145,7 @@ def _operating_points_figure(problem, teeth, ts, extra_gearbox=True):
         for j in range(n):
             m = moving & (g == j)
             cs = gearbox_maps.gearbox_map_axes(axes[j], problem, teeth, j, om[m], tq[m])
-        fig.colorbar(cs, ax=list(axes[:n]), shrink=0.85).set_label("gearbox efficiency [%]")
+            fig.colorbar(cs, ax=axes[j], shrink=0.85).set_label("gearbox efficiency [%]")
     cs = motor_map_figure(axes[-1], problem.motor, om[moving], tq[moving], g[moving] if n > 1 else None,
                           title="Motor efficiency [%] with the operating points")
     fig.colorbar(cs, ax=axes[-1], shrink=0.85).set_label("motor efficiency [%]")

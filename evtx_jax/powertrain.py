@@ -67,9 +67,9 @@ def operating_points(vehicle: Vehicle, motor: Motor, gearbox: AbstractGearbox,
     moving = omega > _OMEGA_EPS
     safe_omega = jnp.where(moving, omega, 1.0)
     t_load = jnp.where(moving, p_load / safe_omega, 0.0)
-    gears = jnp.arange(ratios.shape[0])
-    loss = jax.vmap(lambda gi, w, t: gearbox.loss(state, gi, w, t), in_axes=(0, 1, 1),
-                    out_axes=1)(gears, omega, t_load)
+    # the gear index is static (N is small): no select over all gears' branches under vmap
+    loss = jnp.stack([gearbox.loss(state, e, omega[:, e], t_load[:, e])
+                      for e in range(ratios.shape[0])], axis=1)
     loss = jnp.where(moving, loss, 0.0)
     p_m = p_load + loss
     p_m = jnp.where(braking[:, None], jnp.maximum(-motor.max_power, p_m), p_m)

@@ -8,8 +8,8 @@ oil_level_m: 0.025           # h (appendix): immersion depth of the dipping gear
 immersion: final_drive       # final_drive | all_gears | none
 evaluation: tables           # tables (fast, separable tables) | direct (every model at every point)
 backward_iterations: 1       # fixed-point steps for the mesh torque (load + loss)
-n_speed_nodes: 256
-n_torque_nodes: 96
+n_speed_nodes: 96
+n_torque_nodes: 32
 layout:
   shaft_sizing: tau_allow    # tau_allow | paper (sigma_s as printed: 0.625 MPa, huge shafts)
   tau_allow: 40.0e6          # [Pa] allowable torsional stress
@@ -23,6 +23,7 @@ layout:
   density: 7850
 mesh:
   roughness_um: 0.4
+  n_quadrature: 8            # Gauss-Legendre nodes per zone of the path of contact
   mesh_power: integrated     # integrated (mu W |u_s|) | paper (<mu> W v_e)
   rolling_load: load         # load (printed Q) | thermal
 churning:
