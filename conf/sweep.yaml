@@ -12,7 +12,7 @@ defaults:
 vehicle_file: null
 
 sweep:
-  chunk_size: 512        # designs per compiled batch (bounds memory)
+  chunk_size: 128        # designs per compiled batch (bounds memory; small chunks stay in cache)
   precision: float32     # float32 | float64
   resume: true           # reuse chunk checkpoints found in the run directory
   checkpoint: true       # write one checkpoint per chunk

@@ -30,8 +30,10 @@ Evaluation (``evaluation``):
   drag(omega), F proportional to |T|; churning, windage and drag depend on omega only.
   ``prepare`` tabulates per design and gear the speed functions (spin power, bearing
   rolling and sliding coefficients) on ``n_speed_nodes`` uniform nodes in [0, omega_max]
-  and the mesh-sliding G of each pair on ``n_torque_nodes`` nodes uniform in
-  sqrt(T); ``loss`` interpolates linearly. The rest is closed form.
+  (linear interpolation, one gather per point from a packed table), and fits log G of
+  each pair's mesh sliding as a degree-8 polynomial in log T on ``n_torque_nodes`` nodes
+  (no gather: on a CPU a gather costs about ten transcendental calls). The rest is
+  closed form.
 * ``"direct"``: every component model evaluated at the operating point (float64
   reference for the tables; slow).
 """
@@ -40,6 +42,7 @@ from __future__ import annotations
 
 import equinox as eqx
 import jax
+import numpy as np
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
@@ -58,6 +61,8 @@ __all__ = ["AnalyticGearbox", "AnalyticTables", "build_analytic_gearbox", "IMMER
 IMMERSION_RULES = ("final_drive", "all_gears", "none")
 _BEARING_EXP_ROLL = 0.54
 _BEARING_EXP_SLIDE = 5.0 / 3.0
+_FIT_DEGREE = 8            # log G(log T) polynomial degree (max rel. error ~3e-5, measured)
+_FIT_TORQUE_SPAN = 1e-3    # fit range T_lo = 1e-3 T_ref .. T_ref
 
 
 class AnalyticTables(eqx.Module):
@@ -65,9 +70,10 @@ class AnalyticTables(eqx.Module):
 
     layout: GearboxLayout
     speed_nodes_max: Float[Array, ""]
-    speed_table: Float[Array, "N ns 3"]      # [P_spin, K_roll, K_slide] per gear and node
-    torque_ref: Float[Array, " P"]           # table range of each pair's pinion torque
-    g_table: Float[Array, "P nt"]            # sliding G of each pair on sqrt-uniform nodes
+    speed_table: Float[Array, "N ns1 6"]     # [P_spin, K_roll, K_slide] at nodes i and i+1
+    log_t_lo: Float[Array, " P"]             # fit range of log(pinion torque) of each pair
+    log_t_hi: Float[Array, " P"]
+    g_coef: Float[Array, "P D1"]             # log G of each pair: polynomial in scaled log T
     roll_coef: Float[Array, " P"]            # rolling C of each pair
 
 
@@ -193,8 +199,8 @@ class AnalyticGearbox(AbstractGearbox):
         ge = lay.ratios[e]
         ex = sliding_speed_exponent(self.mesh)
         a_t, a_w = rolling_exponents(self.mesh)
-        g_e = _interp_sqrt(tab.g_table[e], tab.torque_ref[e], t)
-        g_f = _interp_sqrt(tab.g_table[n], tab.torque_ref[n], t * ge)
+        g_e = _sliding_fit(tab, e, log_t)
+        g_f = _sliding_fit(tab, n, log_t + jnp.log(ge))
         w_ex = jnp.exp(ex * log_w)
         w_aw = jnp.exp(a_w * log_w)
         t_at = jnp.exp(a_t * log_t)
@@ -226,12 +232,18 @@ class AnalyticGearbox(AbstractGearbox):
         tmax = self.max_motor_torque * 1.5
         torque_ref = jnp.concatenate([jnp.full((n,), 1.0) * tmax,
                                       (tmax * jnp.max(lay.ratios))[None]])
-        u = jnp.linspace(0.0, 1.0, self.n_torque_nodes)
-        t_nodes = torque_ref[:, None] * u[None, :] ** 2        # (P, nt)
-        g = jax.vmap(lambda p, tn: mesh_sliding_torque_factor(p, oil_f, self.mesh, tn))(pairs, t_nodes)
+        log_hi = jnp.log(torque_ref)
+        log_lo = log_hi + jnp.log(_FIT_TORQUE_SPAN)
+        z = np.linspace(-1.0, 1.0, self.n_torque_nodes)
+        x = 0.5 * (log_lo + log_hi)[:, None] + 0.5 * (log_hi - log_lo)[:, None] * z[None, :]
+        g = jax.vmap(lambda p, tn: mesh_sliding_torque_factor(p, oil_f, self.mesh, tn))(
+            pairs, jnp.exp(x))
+        pinv = np.linalg.pinv(np.vander(z, _FIT_DEGREE + 1, increasing=True))   # (D+1, nt)
+        coef = jnp.log(jnp.maximum(g, 1e-30)) @ jnp.asarray(pinv.T, g.dtype)    # (P, D+1)
         roll = jax.vmap(lambda p: mesh_rolling_coefficient(p, oil_f, self.mesh))(pairs)
-        return AnalyticTables(layout=lay, speed_nodes_max=wmax, speed_table=speed_table,
-                              torque_ref=torque_ref, g_table=g, roll_coef=roll)
+        packed = jnp.concatenate([speed_table[:, :-1], speed_table[:, 1:]], axis=-1)
+        return AnalyticTables(layout=lay, speed_nodes_max=wmax, speed_table=packed,
+                              log_t_lo=log_lo, log_t_hi=log_hi, g_coef=coef, roll_coef=roll)
 
     def _loss_at(self, state, e, omega, torque_load):
         extras = state.extras
@@ -239,7 +251,7 @@ class AnalyticGearbox(AbstractGearbox):
         safe_w = jnp.where(moving, omega, 1.0)
         if self.evaluation == "tables":
             tab = extras
-            row = _interp_uniform(tab.speed_table[e], tab.speed_nodes_max, omega)   # (..., 3)
+            row = _interp_packed(tab.speed_table[e], tab.speed_nodes_max, omega)   # (..., 3)
             spin, kr, ks = row[..., 0], row[..., 1], row[..., 2]
             log_w = jnp.log(safe_w)
 
@@ -298,20 +310,30 @@ def _interp_uniform(table, xmax, x):
     return table[i] * (1.0 - w) + table[i + 1] * w
 
 
-def _interp_sqrt(table, tref, t):
-    """Linear interpolation in u = sqrt(t / tref) on uniform u nodes (clamped at the ends;
-    beyond tref the table's last slope is extended in t, G being nearly linear there)."""
-    n = table.shape[0]
-    u = jnp.sqrt(jnp.clip(t / tref, 0.0, 1.0))
-    f = u * (n - 1)
+def _interp_packed(packed, xmax, x):
+    """Linear interpolation on uniform nodes in [0, xmax] from a packed table (n-1, 2k)
+    holding the values at nodes i and i+1 side by side: one gather per point."""
+    n = packed.shape[0] + 1
+    k = packed.shape[-1] // 2
+    f = jnp.clip(x / xmax * (n - 1), 0.0, n - 1.0)
     i = jnp.clip(jnp.floor(f).astype(jnp.int32), 0, n - 2)
-    w = f - i
-    g = table[i] * (1.0 - w) + table[i + 1] * w
-    # linear extrapolation in t above tref
-    t_last = tref
-    t_prev = tref * ((n - 2) / (n - 1)) ** 2
-    slope = (table[-1] - table[-2]) / (t_last - t_prev)
-    return jnp.where(t > tref, table[-1] + slope * (t - tref), g)
+    w = (f - i)[..., None]
+    row = packed[i]
+    return row[..., :k] * (1.0 - w) + row[..., k:] * w
+
+
+def _sliding_fit(tab: AnalyticTables, j: int, log_t):
+    """G_j(T) = exp(poly(z)), z the scaled log T on [log T_lo, log T_hi] (least squares on
+    the tabulated nodes). Below T_lo, G ~ T^1.5 (the Hertzian small-load limit of
+    mu W |u_s|); above T_hi the polynomial is continued to z = 1.2."""
+    lo, hi = tab.log_t_lo[j], tab.log_t_hi[j]
+    z = (jnp.maximum(log_t, lo) - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
+    z = jnp.minimum(z, 1.2)
+    c = tab.g_coef[j]
+    acc = jnp.zeros_like(z) + c[-1]
+    for k in range(c.shape[0] - 2, -1, -1):
+        acc = acc * z + c[k]
+    return jnp.exp(acc + 1.5 * jnp.minimum(log_t - lo, 0.0))
 
 
 def build_analytic_gearbox(cfg: dict, *, n_gears: int, max_motor_torque: float,

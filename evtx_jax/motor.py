@@ -35,9 +35,29 @@ from jaxtyping import Array, Float
 
 from .units import RPM_TO_RADS
 
-__all__ = ["Motor", "load_leaf_motor", "bilinear_uniform"]
+__all__ = ["Motor", "load_leaf_motor", "bilinear_uniform", "bilinear_packed", "pack_corners"]
 
 _MAP_TORQUE_MAX_NM = 280.0
+
+
+def pack_corners(table):
+    """(nx, ny) -> (nx-1, ny-1, 4): the four corners of every cell side by side, so that
+    a bilinear lookup is one gather (gathers dominate the cost on a CPU)."""
+    return jnp.stack([table[:-1, :-1], table[1:, :-1], table[:-1, 1:], table[1:, 1:]], axis=-1)
+
+
+def bilinear_packed(packed, x0, dx, y0, dy, x, y):
+    """:func:`bilinear_uniform` on a table packed by :func:`pack_corners` (same values)."""
+    nx, ny = packed.shape[0] + 1, packed.shape[1] + 1
+    fx = jnp.clip((x - x0) / dx, 0.0, nx - 1.0)
+    fy = jnp.clip((y - y0) / dy, 0.0, ny - 1.0)
+    ix = jnp.clip(jnp.floor(fx).astype(jnp.int32), 0, nx - 2)
+    iy = jnp.clip(jnp.floor(fy).astype(jnp.int32), 0, ny - 2)
+    tx = fx - ix
+    ty = fy - iy
+    q = packed[ix, iy]
+    return (q[..., 0] * (1 - tx) * (1 - ty) + q[..., 1] * tx * (1 - ty)
+            + q[..., 2] * (1 - tx) * ty + q[..., 3] * tx * ty)
 
 
 def bilinear_uniform(table, x0, dx, y0, dy, x, y):
@@ -75,6 +95,7 @@ class Motor(eqx.Module):
 
     loss_motor: Float[Array, "ns nt"]
     loss_inverter: Float[Array, "ns nt"]
+    loss_motor_cells: Float[Array, "ns1 nt1 4"]
     speed0: float = eqx.field(static=True)
     dspeed: float = eqx.field(static=True)
     torque0: float = eqx.field(static=True)
@@ -94,8 +115,8 @@ class Motor(eqx.Module):
 
     def loss(self, omega, torque):
         """Motor-only loss P_loss,m [W] at (omega [rad/s], torque [N m])."""
-        return bilinear_uniform(self.loss_motor, self.speed0, self.dspeed, self.torque0,
-                                self.dtorque, jnp.abs(omega), torque)
+        return bilinear_packed(self.loss_motor_cells, self.speed0, self.dspeed, self.torque0,
+                               self.dtorque, jnp.abs(omega), torque)
 
     def electrical_power(self, omega, torque):
         """P_ac = P_m + P_loss,m [W] (paper eq. em_effmap, loss form)."""
@@ -143,6 +164,7 @@ def load_leaf_motor(max_torque_nm=287.0, max_power_kw=80.0, max_speed_rpm=10000.
     k = float(max_torque_nm) / _MAP_TORQUE_MAX_NM if map_scaling == "linear" else 1.0
     return Motor(
         loss_motor=jnp.asarray(lm * k), loss_inverter=jnp.asarray(li * k),
+        loss_motor_cells=pack_corners(jnp.asarray(lm * k)),
         speed0=float(speed[0]), dspeed=float(speed[1] - speed[0]),
         torque0=float(torque[0] * k), dtorque=float((torque[1] - torque[0]) * k),
         max_torque=jnp.asarray(float(max_torque_nm)),

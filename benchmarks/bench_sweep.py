@@ -1,0 +1,123 @@
+"""Benchmark the exhaustive sweep (the production path of ``evtx_jax.study.run_sweep``).
+
+    python benchmarks/bench_sweep.py transmission=fgt [hydra overrides] [--repeats 3]
+    python benchmarks/bench_sweep.py transmission=2gt            # first 2048 designs
+    python benchmarks/bench_sweep.py transmission=2gt --full     # every design (long)
+
+Measures, on the configured cycle (default CADC): the design-space build and the lossless
+prefilter; the compile time (first compiled chunk minus a second run of it); the
+evaluation of all designs, repeated (median, min, max); designs per second; peak RSS.
+Overrides are Hydra's (e.g. ``sweep.precision=float64``, ``gearbox=fixed_efficiency``,
+``sweep.chunk_size=256``). Runs unchanged on a GPU if JAX sees one (the backend decides).
+Appends a JSON record to ``benchmarks/results/bench_sweep.jsonl``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _common as C  # noqa: E402
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. transmission=fgt")
+    ap.add_argument("--repeats", type=int, default=3, help="timed runs of the whole sweep")
+    ap.add_argument("--max-designs", type=int, default=None,
+                    help="evaluate the first N designs (default: all for N=1, 2048 otherwise)")
+    ap.add_argument("--full", action="store_true", help="every design, whatever the count")
+    args = ap.parse_args(argv)
+
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+
+    from evtx_jax import codesign
+    from evtx_jax.config import build_problem
+    from evtx_jax.study import build_design_space, prefilter_lossless, set_precision
+
+    cfg = C.compose(args.overrides)
+    precision = str(cfg["sweep"].get("precision", "float32"))
+    set_precision(precision)
+    mach = C.machine()
+    t0 = time.perf_counter()
+    problem, c = build_problem(cfg)
+    space = build_design_space(problem, c)
+    designs = space.candidates[space.static_mask()]
+    t_space = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    designs = designs[prefilter_lossless(problem, designs)]
+    t_prefilter = time.perf_counter() - t0
+    n_all = int(designs.shape[0])
+    limit = args.max_designs
+    if limit is None and not args.full and problem.n_gears > 1:
+        limit = 2048
+    if limit is not None and not args.full:
+        designs = designs[:limit]
+    n = int(designs.shape[0])
+    chunk = max(1, min(int(cfg["sweep"].get("chunk_size", 512)), n))
+    print(f"bench_sweep: {c['transmission']['name']} on {problem.cycle.name} "
+          f"({problem.cycle.n_steps} steps), gearbox {c['gearbox'].get('model')}"
+          f"{'/' + str(c['gearbox'].get('evaluation')) if c['gearbox'].get('model') == 'analytic' else ''}, "
+          f"{precision}, {n} of {n_all} designs, chunk {chunk}", flush=True)
+    print(C.machine_line(mach), flush=True)
+
+    first = np.asarray(designs[:chunk], np.int32)
+    if first.shape[0] < chunk:
+        first = np.concatenate([first, np.repeat(first[-1:], chunk - first.shape[0], 0)])
+    t0 = time.perf_counter()
+    jax.block_until_ready(codesign._evaluate_chunk(problem, jnp.asarray(first)))
+    t_first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    jax.block_until_ready(codesign._evaluate_chunk(problem, jnp.asarray(first)))
+    t_chunk = time.perf_counter() - t0
+    t_compile = max(0.0, t_first - t_chunk)
+    print(f"  compile {t_compile:.2f} s (first chunk {t_first:.2f} s, warm chunk {t_chunk:.3f} s)",
+          flush=True)
+
+    runs = []
+    res = None
+    for i in range(max(1, args.repeats)):
+        t0 = time.perf_counter()
+        res = codesign.evaluate_designs(problem, designs, chunk_size=chunk)
+        runs.append(time.perf_counter() - t0)
+        print(f"  run {i + 1}: {runs[-1]:.3f} s ({n / runs[-1]:,.0f} designs/s)", flush=True)
+    run = C.stats(runs)
+    rate = C.stats([n / r for r in runs])
+    energy = np.asarray(res.energy, np.float64)
+    feasible = np.isfinite(energy)
+    ib = int(np.argmin(np.where(feasible, energy, np.inf)))
+    rss = C.peak_rss_mib()
+    full_estimate = run["median"] * n_all / n if n < n_all else None
+    print(f"  run time {C.fmt(run)}")
+    print(f"  designs/s {C.fmt(rate, '/s')}")
+    print(f"  per design {run['median'] / n * 1e3:.3f} ms; peak RSS {rss:.0f} MiB")
+    if full_estimate:
+        print(f"  (all {n_all} designs would take ~{full_estimate:.0f} s at this rate: an "
+              "extrapolation, not a measurement)")
+    print(f"  best {designs[ib].tolist()} E_ac {energy[ib] / 3.6e6:.4f} kWh "
+          f"({int(feasible.sum())} feasible)")
+    path = C.record("bench_sweep", {
+        "machine": mach, "cpu_count": mach["cpu_count"], "jax_version": mach["jax"],
+        "backend": mach["backend"], "overrides": args.overrides,
+        "transmission": c["transmission"]["name"], "cycle": problem.cycle.name,
+        "n_steps": problem.cycle.n_steps, "gearbox": c["gearbox"].get("model"),
+        "evaluation": c["gearbox"].get("evaluation"), "precision": precision,
+        "n_designs": n, "n_designs_prefiltered": n_all, "chunk_size": chunk,
+        "design_space_s": t_space, "prefilter_s": t_prefilter,
+        "compile_s": t_compile, "first_chunk_s": t_first, "warm_chunk_s": t_chunk,
+        "run_s": run, "designs_per_s": rate, "per_design_ms": run["median"] / n * 1e3,
+        "full_sweep_estimate_s": full_estimate, "peak_rss_mib": rss,
+        "best_teeth": designs[ib].tolist(), "best_energy_kwh": float(energy[ib]) / 3.6e6,
+        "n_feasible": int(feasible.sum()),
+    })
+    print(f"  record appended to {path}")
+
+
+if __name__ == "__main__":
+    main()

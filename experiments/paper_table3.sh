@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Paper Table 3 (CADC) and the NEDC validation.
+#   bash experiments/paper_table3.sh            # every part
+#   bash experiments/paper_table3.sh fgt nedc   # only some parts: baseline fgt nedc paper_designs 2gt 2gt_coarse
+# Outputs: experiments/out/table3/<run>/{summary.json,designs.csv,*.png}
+source "$(dirname "$0")/_common.sh"
+T=$OUT/table3
+
+if wants baseline "$@"; then
+  # 2012 Leaf reducer 31/17, 74/17 on the CADC
+  evaluate $T/fgt_baseline transmission=fgt design=leaf_baseline cycle=cadc
+fi
+if wants fgt "$@"; then
+  # optimal FGT: gradeability as printed, the launch rule that binds, and no gradeability
+  sweep $T/fgt_paper             transmission=fgt cycle=cadc constraints=paper
+  sweep $T/fgt_launch_peak_accel transmission=fgt cycle=cadc constraints=launch_peak_accel
+  sweep $T/fgt_none              transmission=fgt cycle=cadc constraints=none
+fi
+if wants 2gt "$@"; then
+  # optimal 2GT on the full teeth grid (the paper's 65,820-design problem; slow on a CPU)
+  sweep $T/2gt_paper transmission=2gt cycle=cadc constraints=paper
+fi
+if wants 2gt_coarse "$@"; then
+  # the same on every second tooth count (a quick stand-in while the full grid is slow)
+  sweep $T/2gt_paper_step2 transmission=2gt transmission.teeth_step=2 cycle=cadc constraints=paper
+fi
+if wants paper_designs "$@"; then
+  # the paper's optima, evaluated with our model (how far are they from our optima?)
+  evaluate $T/paper_design_fgt_constr transmission=fgt cycle=cadc design.gear_teeth=[55] design.final_drive_teeth=38
+  evaluate $T/paper_design_fgt_none   transmission=fgt cycle=cadc design.gear_teeth=[46] design.final_drive_teeth=31
+  evaluate $T/paper_design_2gt        transmission=2gt cycle=cadc design.gear_teeth=[48,20] design.final_drive_teeth=44
+fi
+if wants nedc "$@"; then
+  # validation: baseline on the NEDC, battery Wh/km vs OEM 126 and the paper's 125.7
+  evaluate $T/fgt_baseline_nedc transmission=fgt design=leaf_baseline cycle=nedc
+fi

@@ -1,0 +1,113 @@
+"""The batched sweep: agreement with one-at-a-time evaluation, no NaN, infeasible designs,
+checkpoints and resume, and the N-gear path (3GT) end to end."""
+
+import csv
+import json
+from pathlib import Path
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from evtx_jax import codesign
+from evtx_jax.config import build_problem
+from evtx_jax.study import run_sweep
+
+CONF = str(Path(__file__).resolve().parents[1] / "conf")
+
+
+def short_cycle(tmp_path, n=240, name="short.csv"):
+    """The first n s of the CADC urban part (stop-and-go, launches, braking)."""
+    from importlib import resources
+
+    rows = (resources.files("evtx_jax") / "data" / "cycles" / "cadc_urban.csv").read_text().splitlines()
+    text = "\n".join(rows[: n + 1])
+    # end at standstill
+    last = rows[n].split(",")[0]
+    text += f"\n{int(float(last)) + 1},0\n"
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def cfg_for(overrides):
+    with initialize_config_dir(CONF, version_base="1.3"):
+        cfg = compose("sweep", overrides=["+vehicle=leaf"] + overrides)
+    c = OmegaConf.to_container(cfg, resolve=True)
+    c["sweep"]["precision"] = "float64"
+    c["sweep"]["progress"] = False
+    return c
+
+
+@pytest.fixture(scope="module")
+def cyc(tmp_path_factory):
+    return short_cycle(tmp_path_factory.mktemp("cyc"))
+
+
+def test_batched_equals_one_at_a_time_2gt(cyc):
+    c = cfg_for(["transmission=2gt", f"cycle.name={cyc}"])
+    problem, _ = build_problem(c)
+    teeth = np.array([[48, 20, 44], [55, 30, 38], [31, 18, 74], [85, 17, 40], [40, 39, 60]])
+    batch = codesign.evaluate_designs(problem, teeth, chunk_size=4)
+    for i, k in enumerate(teeth):
+        one, _ = codesign.simulate_design(problem, jnp.asarray(k, jnp.int32))
+        assert float(batch.energy[i]) == pytest.approx(float(one.energy), rel=1e-12)
+        assert int(batch.n_shifts[i]) == int(one.n_shifts)
+        assert float(batch.mass[i]) == pytest.approx(float(one.mass), rel=1e-12)
+    assert not np.any(np.isnan(batch.energy))
+    # [85, 17, 40]: gamma_1 gamma_fd = 11.8 exceeds 10,000 rpm at 57 km/h in first gear, but
+    # second gear can follow: feasible with shifts; energies are finite where the DP finds a way
+    assert np.all(np.isfinite(batch.energy[:3]))
+
+
+def test_all_infeasible_design_is_inf_never_nan(cyc):
+    c = cfg_for(["transmission=fgt", f"cycle.name={cyc}"])
+    problem, _ = build_problem(c)
+    # overall ratio 1.0: far too little torque to launch at the CADC's 2.9 m/s^2
+    res = codesign.evaluate_designs(problem, np.array([[17, 17], [31, 74]]), chunk_size=2)
+    assert np.isinf(res.energy[0]) and res.status[0] == codesign.Status.INFEASIBLE
+    assert np.isfinite(res.energy[1]) and res.status[1] == codesign.Status.OK
+    assert not np.any(np.isnan(res.battery_energy))
+
+
+def _read(path):
+    with open(path) as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_resume_after_interruption_gives_identical_results(cyc, tmp_path):
+    over = ["transmission=2gt", f"cycle.name={cyc}", "transmission.teeth_step=6",
+            "sweep.chunk_size=64", "sweep.plots=false"]
+    a = tmp_path / "a"
+    s1 = run_sweep(cfg_for(over), a)
+    chunks = sorted((a / "checkpoints").glob("chunk_*.npz"))
+    assert len(chunks) >= 3
+    # simulate a sweep killed after its first chunks: later checkpoints and outputs are lost
+    for f in chunks[2:]:
+        f.unlink()
+    (a / "summary.json").unlink()
+    rows1 = _read(a / "designs.csv")
+    (a / "designs.csv").unlink()
+    s2 = run_sweep(cfg_for(over), a)
+    assert s2["best"] == s1["best"]
+    assert s2["n_feasible"] == s1["n_feasible"]
+    assert _read(a / "designs.csv") == rows1
+    # a changed configuration does not reuse stale checkpoints
+    s3 = run_sweep(cfg_for(over + ["vehicle.mass_kg=1600"]), a)
+    assert s3["best"]["energy_kwh"] > s1["best"]["energy_kwh"]
+
+
+def test_3gt_runs_end_to_end(cyc, tmp_path):
+    over = ["transmission=3gt", f"cycle.name={cyc}", "transmission.teeth_step=8",
+            "sweep.chunk_size=128", "sweep.plots=true"]
+    s = run_sweep(cfg_for(over), tmp_path / "g3")
+    b = s["best"]
+    assert len(b["teeth"]["gears"]) == 3
+    g = b["teeth"]["gears"]
+    assert g[0] > g[1] > g[2]
+    assert s["n_feasible"] > 0 and np.isfinite(b["energy_kwh"])
+    assert (tmp_path / "g3" / "shift_trajectory.png").is_file()
+    summary = json.loads((tmp_path / "g3" / "summary.json").read_text())
+    assert summary["transmission"] == "3gt"
