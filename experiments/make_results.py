@@ -147,7 +147,18 @@ def f(x, nd=2, signed=False) -> str:
     return f"{x:+.{nd}f}" if signed else f"{x:.{nd}f}"
 
 
-def inclination_deg(run: Path, gears, fd, nt) -> float | None:
+def cycle_a_max(run: Path) -> float | None:
+    """Peak acceleration [m/s^2] of the run's cycle (its name and scheme from the config)."""
+    cfg = run_config(run)
+    if cfg is None:
+        return None
+    from evtx_jax.cycles import load_cycle
+
+    c = cfg["cycle"]
+    return float(load_cycle(str(c["name"]), scheme=str(c.get("scheme", "euler_forward"))).a_max)
+
+
+def inclination_deg(run: Path, gears, fd, nt, accel=0.0) -> float | None:
     """Steepest road [deg] the design launches on (standstill, no acceleration), with
     the run's vehicle and motor: evtx_jax.designspace.max_inclination_deg."""
     cfg = run_config(run)
@@ -159,7 +170,7 @@ def inclination_deg(run: Path, gears, fd, nt) -> float | None:
     g1 = gears[0] * fd / nt ** 2
     return float(max_inclination_deg(g1, float(m["max_torque_nm"]), float(v["wheel_radius_m"]),
                                      float(v["mass_kg"]), float(v["rolling_resistance"]),
-                                     float(v.get("gravity_ms2", 9.81))))
+                                     float(v.get("gravity_ms2", 9.81)), accel=accel))
 
 
 def best_row_inclination(run: Path, best: dict) -> float | None:
@@ -280,28 +291,6 @@ def section_counts_and_savings(out: Path, runs: dict, lines: list[str]) -> None:
                         f"{lab} FGT [%] | {-PAPER_2GT_SAVING_PCT:+.1f} (Table 3: "
                         f"{pct(pe['2gt'], pe['fgt_constr']):+.2f}) | "
                         f"{pct(two['best']['energy_kwh'], s['best']['energy_kwh']):+.2f} |")
-    for lab, s, name in (("printed-rule", fp, "fgt_paper"), ("launch-rule", fl, "fgt_launch_peak_accel"),
-                         ("unconstrained", fn, "fgt_none")):
-        if s:
-            b = s["best"]
-            incl = best_row_inclination(T / name, b)
-            paper_v = (f"{PAPER_NONE_INCLINATION_DEG:.1f}" if lab == "unconstrained"
-                       else f">= {PAPER_BETA_MAX_DEG:.1f}")
-            rows.append(f"| steepest road the {lab} FGT optimum launches on [deg] | {paper_v} | "
-                        f"{f(incl, 2)} |")
-    ref = fp or fl or fn
-    if ref:
-        for key in ("fgt_constr", "fgt_none"):
-            p = PAPER[key]
-            incl = inclination_deg(T / ("fgt_paper" if fp else "fgt_launch_peak_accel" if fl else "fgt_none"),
-                                   p["gears"], p["fd"], PAPER_PINION)
-            rows.append(f"| steepest road of the paper's {p['label']} design "
-                        f"{design_str(p['gears'], p['fd'], PAPER_PINION)}, our vehicle data [deg] | "
-                        f"{PAPER_NONE_INCLINATION_DEG if key == 'fgt_none' else '-'} | {f(incl, 2)} |")
-    if runs.get("fgt_baseline"):
-        b = runs["fgt_baseline"]["best"]
-        rows.append(f"| steepest road of the baseline 31/17, 74/17 [deg] | - | "
-                    f"{f(inclination_deg(T / 'fgt_baseline', b['teeth']['gears'], b['teeth']['final_drive'], b['teeth']['pinion']), 2)} |")
     for lab, s in (("FGT sweep (printed rule)", fp), ("2GT sweep" + (" (teeth_step=2)" if two_name.endswith("step2") else ""), two)):
         if s and s.get("timing_s"):
             t = s["timing_s"]
@@ -311,6 +300,49 @@ def section_counts_and_savings(out: Path, runs: dict, lines: list[str]) -> None:
                         f"{t.get('evaluate') or 0:.0f} evaluate; {s['n_evaluated']:,} designs evaluated; "
                         f"{s['device'].split(' (')[0]}, 2 shared cores) |")
     lines += rows + [""]
+    section_gradeability(out, runs, lines)
+
+
+def section_gradeability(out: Path, runs: dict, lines: list[str]) -> None:
+    """Steepest road of each design: standstill launch (the paper's printed rule solved
+    for beta) and launch with the cycle's peak acceleration (the launch rule)."""
+    T = out / "table3"
+    ref = next((T / n for n in ("fgt_paper", "fgt_launch_peak_accel", "fgt_none", "fgt_baseline")
+                if runs.get(n)), None)
+    if ref is None:
+        return
+    amax = cycle_a_max(ref)
+    lines += ["### Gradeability of each design", "",
+              "The steepest road on which the car launches in first gear (motor at T_max, "
+              "vehicle mass m_v, `evtx_jax.designspace.max_inclination_deg`): from standstill "
+              "without accelerating (the printed rule solved for beta), and while accelerating "
+              f"at the CADC's peak a_max = {amax:.3f} m/s^2 (the launch rule). The paper only "
+              f"says that its unconstrained optimum climbs {PAPER_NONE_INCLINATION_DEG:.0f} deg "
+              f"and that the constrained one meets beta_max = {PAPER_BETA_MAX_DEG} deg.", "",
+              "| design | from | gamma_1 gamma_fd | standstill [deg] | at a_max [deg] | paper says |",
+              "|---|---|---:|---:|---:|---|"]
+    items = []
+    for name, lab in (("fgt_baseline", "baseline (Table 3 teeth)"),
+                      ("fgt_paper", "our optimum, printed rule"),
+                      ("fgt_launch_peak_accel", "our optimum, launch rule"),
+                      ("fgt_none", "our optimum, no gradeability"),
+                      ("2gt_paper", "our 2GT optimum (1st gear)"),
+                      ("2gt_paper_step2", "our 2GT optimum, teeth_step=2 (1st gear)")):
+        s = runs.get(name)
+        if s:
+            t = s["best"]["teeth"]
+            items.append((lab, f"`{name}`", t["gears"], t["final_drive"], t["pinion"], ""))
+    for key, claim in (("fgt_constr", f">= {PAPER_BETA_MAX_DEG} deg"),
+                       ("fgt_none", f"{PAPER_NONE_INCLINATION_DEG:.0f} deg"),
+                       ("2gt", f">= {PAPER_BETA_MAX_DEG} deg")):
+        p = PAPER[key]
+        items.append((f"paper's {p['label']}", "paper Table 3", p["gears"], p["fd"],
+                      PAPER_PINION, claim))
+    for lab, src, g, fd, nt, claim in items:
+        lines.append(f"| {lab}: {design_str(g, fd, nt)} | {src} | {g[0] * fd / nt ** 2:.3f} | "
+                     f"{f(inclination_deg(ref, g, fd, nt), 2)} | "
+                     f"{f(inclination_deg(ref, g, fd, nt, accel=amax), 2)} | {claim} |")
+    lines.append("")
 
 
 def section_paper_designs(out: Path, runs: dict, lines: list[str]) -> None:
