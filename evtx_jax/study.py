@@ -24,6 +24,7 @@ import sys
 import time
 from pathlib import Path
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -81,22 +82,28 @@ def prefilter_lossless(problem: Problem, designs: np.ndarray) -> np.ndarray:
     n = problem.n_gears
     prods = designs[:, :n] * designs[:, -1:]
     uniq, inv = np.unique(prods, return_inverse=True)
-    ideal = FixedEfficiencyGearbox(n_gears=1, efficiency=1.0)
-
-    @jax.jit
-    def feas(g):
-        st = ideal.prepare(jnp.ones((1,)) * g, jnp.ones(()))
-        op = operating_points(problem.vehicle, problem.motor, ideal, st, problem.cycle,
-                              jnp.ones((1,)) * g, jnp.ones(()))
-        return op.feasible[:, 0]
-
-    table = np.asarray(jax.vmap(feas)(jnp.asarray(uniq / nt ** 2)))   # (n_uniq, n_steps)
+    table = np.asarray(_lossless_feasibility(problem.vehicle, problem.motor, problem.cycle,
+                                             jnp.asarray(uniq / nt ** 2)))   # (n_uniq, n_steps)
     inv = inv.reshape(prods.shape)
     ok = np.zeros(designs.shape[0], dtype=bool)
     for s in range(0, designs.shape[0], 2048):
         rows = table[inv[s:s + 2048]]            # (b, n, steps)
         ok[s:s + 2048] = rows.any(axis=1).all(axis=1)
     return ok
+
+
+@eqx.filter_jit
+def _lossless_feasibility(vehicle, motor, cycle, products):
+    """(n_products, n_steps): can the motor follow each step with an ideal gearbox?"""
+    ideal = FixedEfficiencyGearbox(n_gears=1, efficiency=1.0)
+
+    def feas(g):
+        r = jnp.ones((1,), cycle.v.dtype) * g
+        one = jnp.ones((), cycle.v.dtype)
+        op = operating_points(vehicle, motor, ideal, ideal.prepare(r, one), cycle, r, one)
+        return op.feasible[:, 0]
+
+    return jax.vmap(feas)(products.astype(cycle.v.dtype))
 
 
 def _fingerprint(cfg: dict, designs: np.ndarray, chunk: int) -> str:
