@@ -223,7 +223,7 @@ def hand_losses(gb, ratios, fd, w, t):
     return jnp.stack(out)
 
 
-@pytest.mark.parametrize("n_gears", [1, 2])
+@pytest.mark.parametrize("n_gears", [1, pytest.param(2, marks=pytest.mark.slow)])
 def test_hand_assembled_loss(n_gears):
     ratios, fd = LEAF if n_gears == 1 else TWO_GT
     ref = np.asarray(hand_losses(make_gb(n_gears), ratios, fd, jnp.asarray(HAND_W),
@@ -289,14 +289,16 @@ def cadc_energy():
     return out
 
 
+@pytest.mark.slow
 def test_tables_vs_direct_cycle_energy(cadc_energy):
     t, d = cadc_energy["tables"], cadc_energy["direct"]
     assert np.all(np.isfinite(d))
-    # target 0.1 %; measured 3.9e-5, 4.1e-5, 3.6e-5 (31/74, 40/60, 25/85)
+    # target 0.1 %; measured <= 4.1e-5 (31/74, 40/60, 25/85; CLI float32: < 1e-5)
     assert np.all(np.abs(t - d) / d < 1e-3)
     assert np.all(np.abs(t - d) / d < 1e-4)
 
 
+@pytest.mark.slow
 def test_backward_fixed_point_cycle_energy(cadc_energy):
     e0, e1, e3 = cadc_energy["tables_it0"], cadc_energy["tables"], cadc_energy["tables_it3"]
     d01 = (e1 - e0) / e1
@@ -394,7 +396,8 @@ def _loss_grad(gb, ratios, fd):
     return jax.grad(lambda r, f: jnp.sum(all_gears(gb, r, f, w, t)), argnums=(0, 1))(ratios, fd)
 
 
-@pytest.mark.parametrize("n_gears,config", [(1, "direct"), (2, "tables")])
+@pytest.mark.parametrize("n_gears,config", [pytest.param(1, "direct", marks=pytest.mark.slow),
+                                             (2, "tables")])
 def test_gradient_wrt_ratios_finite(n_gears, config):
     ratios, fd = LEAF if n_gears == 1 else TWO_GT
     gr, gf = _loss_grad(make_gb(n_gears, **CONFIGS[config]), ratios, jnp.asarray(fd))
