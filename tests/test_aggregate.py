@@ -51,8 +51,10 @@ def test_aggregate_fake_multirun(tmp_path):
     assert len(table) == 3
     # the swept override comes first, then the common ones, then the results
     head = list(table[0])
-    assert head[:2] == ["job", "constraints.max_inclination_deg"]
-    assert [t["constraints.max_inclination_deg"] for t in table] == ["0", "10", "5"]
+    assert head[:2] == ["job", "override.constraints.max_inclination_deg"]
+    assert "override.transmission" in head and "transmission" in head
+    assert [t["override.constraints.max_inclination_deg"] for t in table] == ["0", "10", "5"]
+    assert {t["status"] for t in table} == {"ok"}
     assert table[1]["gear_teeth"] == "55" and table[1]["final_drive_teeth"] == "38"
     assert float(table[1]["energy_kwh"]) == pytest.approx(7.60)
     assert int(table[2]["n_feasible"]) == 1100
@@ -83,6 +85,18 @@ def test_aggregate_defaults_to_the_multirun_dir_and_cli(tmp_path):
     assert r.returncode == 0, r.stderr
     assert (root / "aggregate.csv").is_file() and (root / "aggregate.png").is_file()
     assert "| 1 | 2gt |" in (root / "aggregate.md").read_text()
+
+
+def test_aggregate_lists_a_failed_job(tmp_path):
+    root = tmp_path / "m"
+    _job(root, 0, 0, 46, 31, 7.40, 1400)
+    (root / "1" / ".hydra").mkdir(parents=True)     # started, left no summary.json
+    (root / "1" / ".hydra" / "overrides.yaml").write_text(
+        "- transmission=fgt\n- constraints.max_inclination_deg=30\n")
+    rows = aggregate(root)
+    assert [r["status"] for r in rows] == ["ok", "no result"]
+    assert "no result" in (root / "aggregate.md").read_text()
+    assert (root / "aggregate.png").is_file()
 
 
 def test_aggregate_empty_dir_is_a_clear_error(tmp_path):

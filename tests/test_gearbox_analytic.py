@@ -397,7 +397,7 @@ def _loss_grad(gb, ratios, fd):
 
 
 @pytest.mark.parametrize("n_gears,config", [pytest.param(1, "direct", marks=pytest.mark.slow),
-                                             (2, "tables")])
+                                             pytest.param(2, "tables", marks=pytest.mark.slow)])
 def test_gradient_wrt_ratios_finite(n_gears, config):
     ratios, fd = LEAF if n_gears == 1 else TWO_GT
     gr, gf = _loss_grad(make_gb(n_gears, **CONFIGS[config]), ratios, jnp.asarray(fd))
