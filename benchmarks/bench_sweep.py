@@ -67,16 +67,8 @@ def main(argv=None):
           f"{precision}, {n} of {n_all} designs, chunk {chunk}", flush=True)
     print(C.machine_line(mach), flush=True)
 
-    first = np.asarray(designs[:chunk], np.int32)
-    if first.shape[0] < chunk:
-        first = np.concatenate([first, np.repeat(first[-1:], chunk - first.shape[0], 0)])
-    t0 = time.perf_counter()
-    jax.block_until_ready(codesign._evaluate_chunk(problem, jnp.asarray(first)))
-    t_first = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    jax.block_until_ready(codesign._evaluate_chunk(problem, jnp.asarray(first)))
-    t_chunk = time.perf_counter() - t0
-    t_compile = max(0.0, t_first - t_chunk)
+    t_compile, t_chunk = codesign.time_compile(problem, designs, chunk)
+    t_first = t_compile + t_chunk
     print(f"  compile {t_compile:.2f} s (first chunk {t_first:.2f} s, warm chunk {t_chunk:.3f} s)",
           flush=True)
 

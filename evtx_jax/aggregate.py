@@ -4,7 +4,8 @@
 ``summary.json`` (and its ``.hydra/overrides.yaml`` for the values the job was given) and
 writes into ``DIR`` (default: the multirun directory):
 
-* ``aggregate.csv``: one row per job: every override, transmission, cycle, best teeth and
+* ``aggregate.csv``: one row per job: every override (columns ``override.<key>``, the
+  swept ones first), status (ok | infeasible | no result), transmission, cycle, best teeth and
   ratios, E_ac [kWh], battery Wh/km, gearbox mass, feasible-design count, shifts, the
   steepest road the best design launches on, and the energy change against the first job;
 * ``aggregate.md``: the same as a Markdown table (swept overrides as columns, the common
@@ -30,7 +31,7 @@ __all__ = ["aggregate", "collect", "AggregateError", "main"]
 _RUN_CONTROL = {"sweep.resume", "sweep.progress", "sweep.plots", "sweep.checkpoint",
                 "sweep.chunk_size", "sweep.precision"}
 
-RESULT_COLUMNS = ["transmission", "cycle", "gearbox_model", "pinion_teeth", "gear_teeth",
+RESULT_COLUMNS = ["status", "transmission", "cycle", "gearbox_model", "pinion_teeth", "gear_teeth",
                   "final_drive_teeth", "gear_ratios", "final_drive_ratio", "energy_kwh",
                   "battery_energy_kwh", "battery_wh_per_km", "distance_km", "gearbox_mass_kg",
                   "n_candidates", "n_feasible", "n_shifts", "max_inclination_deg",
@@ -84,14 +85,24 @@ def collect(multirun_dir: str | Path) -> list[dict]:
     root = Path(multirun_dir)
     if not root.is_dir():
         raise AggregateError(f"{root}: not a directory")
-    files = sorted(root.rglob("summary.json"),
-                   key=lambda p: _natural_key(str(p.parent.relative_to(root))))
+    files = list(root.rglob("summary.json"))
     if not files:
         raise AggregateError(f"{root}: no summary.json found (is this a multirun directory "
                              "of evtx_jax.sweep / evtx_jax.evaluate jobs?)")
+    # jobs that started (Hydra wrote .hydra/overrides.yaml) but left no summary: failed
+    started = {p.parent.parent for p in root.rglob(".hydra/overrides.yaml")}
+    jobs = sorted({f.parent for f in files} | started,
+                  key=lambda d: _natural_key(str(d.relative_to(root))))
     rows = []
-    for f in files:
-        job_dir = f.parent
+    for job_dir in jobs:
+        f = job_dir / "summary.json"
+        if not f.is_file():
+            row = {c: None for c in RESULT_COLUMNS}
+            row.update(job=str(job_dir.relative_to(root)) if job_dir != root else ".",
+                       overrides=_read_overrides(job_dir), status="no result",
+                       gear_teeth="", gear_ratios="")
+            rows.append(row)
+            continue
         s = json.loads(f.read_text())
         b = s.get("best") or {}
         nt = int(b.get("teeth", {}).get("pinion", 0)) or None
@@ -106,7 +117,7 @@ def collect(multirun_dir: str | Path) -> list[dict]:
             "pinion_teeth": nt,
             "gear_teeth": " ".join(str(k) for k in gears),
             "final_drive_teeth": fd,
-            "gear_ratios": " ".join(f"{r:.4f}" for r in b.get("ratios", {}).get("gears", [])),
+            "gear_ratios": " ".join(f"{r:.6f}" for r in b.get("ratios", {}).get("gears", [])),
             "final_drive_ratio": b.get("ratios", {}).get("final_drive"),
             "energy_kwh": b.get("energy_kwh"),
             "battery_energy_kwh": b.get("battery_energy_kwh"),
@@ -117,12 +128,14 @@ def collect(multirun_dir: str | Path) -> list[dict]:
             "n_feasible": s.get("n_feasible"),
             "n_shifts": b.get("n_shifts"),
             "max_inclination_deg": _best_inclination(job_dir, b) if b else None,
+            "status": "infeasible" if s.get("feasible") is False else "ok",
         }
         rows.append(row)
     e0 = rows[0]["energy_kwh"]
     for r in rows:
         e = r["energy_kwh"]
-        r["delta_energy_pct"] = (100.0 * (e - e0) / e0) if (e is not None and e0) else None
+        ok = e is not None and e0 and math.isfinite(e) and math.isfinite(e0)
+        r["delta_energy_pct"] = (100.0 * (e - e0) / e0) if ok else None
     return rows
 
 
@@ -159,7 +172,9 @@ def _design_label(r: dict) -> str:
 
 def write_csv(rows: list[dict], path: Path) -> None:
     varying, common = _swept_keys(rows)
-    head = ["job"] + varying + common + RESULT_COLUMNS
+    # override columns carry a prefix: "override.transmission" (what the job was given)
+    # beside "transmission" (what the summary reports)
+    head = ["job"] + [f"override.{k}" for k in varying + common] + RESULT_COLUMNS
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(head)
@@ -189,8 +204,13 @@ def markdown(rows: list[dict]) -> str:
         ratios = " ".join(f"{float(x):.3f}" for x in r["gear_ratios"].split())
         if r["final_drive_ratio"] is not None:
             ratios += f"; fd {r['final_drive_ratio']:.3f}"
+        label = _design_label(r)
+        if r["status"] == "no result":
+            label = "no result (the job failed: no feasible design?)"
+        elif r["status"] == "infeasible":
+            label += " (INFEASIBLE)"
         cells = ([r["job"]] + [ov.get(k, "") for k in varying]
-                 + [_fmt(r["transmission"]), _fmt(r["cycle"]), _design_label(r), ratios,
+                 + [_fmt(r["transmission"]), _fmt(r["cycle"]), label, ratios,
                     _fmt(r["energy_kwh"], 4), _fmt(r["delta_energy_pct"], 2),
                     _fmt(r["battery_wh_per_km"], 1), _fmt(r["gearbox_mass_kg"], 1),
                     _fmt(r["n_feasible"]), _fmt(r["n_shifts"]), _fmt(r["max_inclination_deg"], 2)])
@@ -246,7 +266,7 @@ def plot(rows: list[dict], path: Path, title: str | None = None) -> Path:
     for r in rows:
         groups.setdefault(hue(r), []).append(r)
 
-    fig, axes = plt.subplots(1, 2, figsize=(max(8.0, 2.0 + 1.6 * len(xs) * 2), 4.2),
+    fig, axes = plt.subplots(1, 2, figsize=(min(12.0, max(8.0, 2.0 + 3.2 * len(xs))), 4.2),
                              layout="constrained")
     metrics = [("energy_kwh", r"$E_{ac}$ over the cycle [kWh]", 3),
                ("battery_wh_per_km", "battery energy per distance [Wh/km]", 1)]
@@ -255,13 +275,16 @@ def plot(rows: list[dict], path: Path, title: str | None = None) -> Path:
     for ax, (m, ylabel, nd) in zip(axes, metrics):
         for gi, (name, rs) in enumerate(groups.items()):
             off = (gi - (ng - 1) / 2) * (0.12 * step if ng > 1 else 0.0)
-            pts = sorted((pos[xval(r)] + off, r) for r in rs if r[m] is not None)
+            pts = sorted(((pos[xval(r)] + off, r) for r in rs
+                          if r[m] is not None and math.isfinite(r[m])), key=lambda t: t[0])
             if not pts:
                 continue
             xx = [p for p, _ in pts]
             yy = [r[m] for _, r in pts]
-            ax.plot(xx, yy, marker=markers[gi % len(markers)], ls="-" if len(xx) > 1 else "",
-                    lw=0.8, ms=6, label=name or None)
+            # lines only along a numeric parameter; categories are separate points
+            ax.plot(xx, yy, marker=markers[gi % len(markers)],
+                    ls="-" if (numeric and len(xx) > 1) else "", lw=0.8, ms=6,
+                    label=name or None)
             for x, (_, r) in zip(xx, pts):
                 ax.annotate(f"{r[m]:.{nd}f}\n{_design_label(r)}", (x, r[m]),
                             textcoords="offset points", xytext=(0, 7), ha="center",
@@ -273,14 +296,21 @@ def plot(rows: list[dict], path: Path, title: str | None = None) -> Path:
         ax.set_ylabel(ylabel)
         ax.set_xlim(min(pos.values()) - 0.6 * step, max(pos.values()) + 0.6 * step)
         lo, hi = ax.get_ylim()
-        ax.set_ylim(lo, hi + 0.22 * (hi - lo))  # room for the labels
+        # at least 2 % of the value on the axis, so that round-off sized differences do
+        # not look like effects; then room above for the labels
+        mid = 0.5 * (lo + hi)
+        half = max(0.5 * (hi - lo), 0.01 * abs(mid))
+        lo, hi = mid - half, mid + half
+        ax.set_ylim(lo, hi + 0.25 * (hi - lo))
         ax.grid(axis="y", alpha=0.3)
         if any(groups):
             ax.legend(fontsize=7, loc="best")
-    tr = sorted({str(r["transmission"]) for r in rows})
-    cy = sorted({str(r["cycle"]) for r in rows})
+    tr = sorted({str(r["transmission"]) for r in rows if r["transmission"]})
+    cy = sorted({str(r["cycle"]) for r in rows if r["cycle"]})
+    failed = [r["job"] for r in rows if r["status"] == "no result"]
     cap = title or (f"Best design per job ({len(rows)} jobs; {', '.join(tr)} on "
-                    f"{', '.join(cy)}) vs {xkey or 'job'}")
+                    f"{', '.join(cy)}) vs {xkey or 'job'}"
+                    + (f"; no result for job(s) {', '.join(failed)}" if failed else ""))
     fig.suptitle(cap, fontsize=9)
     fig.savefig(path, dpi=110, metadata={"Description": cap, "Title": cap})
     plt.close(fig)

@@ -31,7 +31,7 @@ from .powertrain import OperatingPoints, operating_points, stage_costs
 from .vehicle import Vehicle
 
 __all__ = ["Problem", "DesignResult", "Status", "evaluate_design", "simulate_design",
-           "evaluate_designs", "TimeSeries"]
+           "evaluate_designs", "TimeSeries", "time_compile"]
 
 
 class Status(IntEnum):
@@ -216,6 +216,27 @@ def evaluate_designs(problem: Problem, teeth: np.ndarray, chunk_size: int = 256,
             on_chunk(i, n_chunks, res)
     merged = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     return DesignResult(**merged)
+
+
+def time_compile(problem: Problem, teeth: np.ndarray, chunk_size: int) -> tuple[float, float]:
+    """Compile the chunk evaluation and time it apart from a warm run.
+
+    Returns ``(compile_s, warm_chunk_s)``: the first call on a chunk of ``teeth`` (padded
+    to ``chunk_size``) minus a second, warm call of the same chunk.
+    """
+    import time
+
+    first = np.asarray(teeth[:chunk_size], np.int32)
+    if first.shape[0] < chunk_size:
+        first = np.concatenate([first, np.repeat(first[-1:], chunk_size - first.shape[0], 0)])
+    block = jnp.asarray(first)
+    t0 = time.perf_counter()
+    jax.block_until_ready(_evaluate_chunk(problem, block))
+    t_first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    jax.block_until_ready(_evaluate_chunk(problem, block))
+    t_warm = time.perf_counter() - t0
+    return max(0.0, t_first - t_warm), t_warm
 
 
 def _fields(res: DesignResult) -> dict:

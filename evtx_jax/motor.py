@@ -46,15 +46,18 @@ def pack_corners(table):
     return jnp.stack([table[:-1, :-1], table[1:, :-1], table[:-1, 1:], table[1:, 1:]], axis=-1)
 
 
-def bilinear_packed(packed, x0, dx, y0, dy, x, y):
-    """:func:`bilinear_uniform` on a table packed by :func:`pack_corners` (same values)."""
-    nx, ny = packed.shape[0] + 1, packed.shape[1] + 1
+def _cells(nx, ny, x0, dx, y0, dy, x, y):
+    """Cell indices and fractions of (x, y) on a uniform grid (clamped to the grid)."""
     fx = jnp.clip((x - x0) / dx, 0.0, nx - 1.0)
     fy = jnp.clip((y - y0) / dy, 0.0, ny - 1.0)
     ix = jnp.clip(jnp.floor(fx).astype(jnp.int32), 0, nx - 2)
     iy = jnp.clip(jnp.floor(fy).astype(jnp.int32), 0, ny - 2)
-    tx = fx - ix
-    ty = fy - iy
+    return ix, iy, fx - ix, fy - iy
+
+
+def bilinear_packed(packed, x0, dx, y0, dy, x, y):
+    """:func:`bilinear_uniform` on a table packed by :func:`pack_corners` (same values)."""
+    ix, iy, tx, ty = _cells(packed.shape[0] + 1, packed.shape[1] + 1, x0, dx, y0, dy, x, y)
     q = packed[ix, iy]
     return (q[..., 0] * (1 - tx) * (1 - ty) + q[..., 1] * tx * (1 - ty)
             + q[..., 2] * (1 - tx) * ty + q[..., 3] * tx * ty)
@@ -65,13 +68,7 @@ def bilinear_uniform(table, x0, dx, y0, dy, x, y):
 
     Exact at the nodes, continuous; arguments outside the grid are clamped to its edge.
     """
-    nx, ny = table.shape
-    fx = jnp.clip((x - x0) / dx, 0.0, nx - 1.0)
-    fy = jnp.clip((y - y0) / dy, 0.0, ny - 1.0)
-    ix = jnp.clip(jnp.floor(fx).astype(jnp.int32), 0, nx - 2)
-    iy = jnp.clip(jnp.floor(fy).astype(jnp.int32), 0, ny - 2)
-    tx = fx - ix
-    ty = fy - iy
+    ix, iy, tx, ty = _cells(*table.shape, x0, dx, y0, dy, x, y)
     q00 = table[ix, iy]
     q10 = table[ix + 1, iy]
     q01 = table[ix, iy + 1]

@@ -252,16 +252,7 @@ def run_sweep(cfg, out_dir: str | Path) -> dict:
           file=sys.stderr)
 
     # compile once, timed apart from the evaluation
-    t0 = time.perf_counter()
-    first = np.asarray(designs[:chunk], np.int32)
-    if first.shape[0] < chunk:
-        first = np.concatenate([first, np.repeat(first[-1:], chunk - first.shape[0], 0)])
-    jax.block_until_ready(codesign._evaluate_chunk(problem, jnp.asarray(first)))
-    t_compile_and_one = time.perf_counter() - t0
-    t1 = time.perf_counter()
-    jax.block_until_ready(codesign._evaluate_chunk(problem, jnp.asarray(first)))
-    t_one = time.perf_counter() - t1
-    t_compile = max(0.0, t_compile_and_one - t_one)
+    t_compile, _ = codesign.time_compile(problem, designs, chunk)
 
     progress = _Progress(designs.shape[0], chunk, bool(scfg.get("progress", True)))
 
