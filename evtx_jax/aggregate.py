@@ -128,7 +128,8 @@ def collect(multirun_dir: str | Path) -> list[dict]:
             "n_feasible": s.get("n_feasible"),
             "n_shifts": b.get("n_shifts"),
             "max_inclination_deg": _best_inclination(job_dir, b) if b else None,
-            "status": "infeasible" if s.get("feasible") is False else "ok",
+            "status": ("no result" if s.get("status") == "error" else
+                       "infeasible" if s.get("feasible") is False else "ok"),
         }
         rows.append(row)
     e0 = rows[0]["energy_kwh"]

@@ -40,17 +40,17 @@ def efficiency_map(problem, teeth, gear: int, n_w: int = 120, n_t: int = 100):
     return w, tq, np.clip(eta, 0.0, 1.0), loss
 
 
-def gearbox_map_axes(ax, problem, teeth, gear, omega=None, torque=None):
+def gearbox_map_axes(ax, problem, teeth, gear, omega=None, torque=None, color="red"):
     w, tq, eta, _ = efficiency_map(problem, teeth, gear)
     W, T = np.meshgrid(w * RADS_TO_RPM, tq, indexing="ij")
-    levels = np.array([85, 90, 92, 94, 95, 96, 96.5, 97, 97.5, 98, 98.25, 98.5, 98.75, 99, 99.5, 100])
+    levels = np.concatenate([[85.0, 90.0, 93.0], np.arange(95.0, 99.76, 0.25)])
     cs = ax.contourf(W, T, eta * 100, levels=levels, cmap="viridis", extend="min")
     env = np.asarray(problem.motor.envelope(jnp.asarray(w)))
     ax.plot(w * RADS_TO_RPM, env, "k-", lw=1.0)
     ax.plot(w * RADS_TO_RPM, -env, "k-", lw=1.0)
     if omega is not None and len(omega):
-        ax.scatter(np.asarray(omega) * RADS_TO_RPM, torque, s=3, c="red", alpha=0.5,
-                   label="operating points")
+        ax.scatter(np.asarray(omega) * RADS_TO_RPM, torque, s=3, c=color, alpha=0.5,
+                   label=f"operating points, gear {gear + 1}")
         ax.legend(loc="upper right", fontsize=7, markerscale=3)
     ax.set_xlabel("input speed [rpm]")
     ax.set_ylabel("input torque [N m]")

@@ -14,6 +14,8 @@ import numpy as np  # noqa: E402
 
 from .units import J_TO_KWH, RADS_TO_RPM  # noqa: E402
 
+GEAR_COLORS = ["red", "orange", "white", "cyan"]
+
 __all__ = ["motor_map_figure", "design_space_figure", "shift_trajectory_figure",
            "sweep_figures", "design_figures", "save"]
 
@@ -55,7 +57,7 @@ def motor_map_figure(ax, motor, omega=None, torque=None, gear=None, title="Motor
         if gear is None or np.max(gear) == np.min(gear):
             ax.scatter(om, tq, s=3, c="red", alpha=0.5, label="operating points")
         else:
-            for g, col in zip(range(int(np.max(gear)) + 1), ["red", "orange", "white", "cyan"]):
+            for g, col in zip(range(int(np.max(gear)) + 1), GEAR_COLORS):
                 m = np.asarray(gear) == g
                 ax.scatter(om[m], tq[m], s=3, c=col, alpha=0.6, label=f"gear {g + 1}")
         ax.legend(loc="upper right", fontsize=7, markerscale=3)
@@ -101,9 +103,9 @@ def design_space_figure(problem, designs, r, feasible, best, space):
     cb = fig.colorbar(sc, ax=ax)
     cb.set_label(r"$E_{ac}$ over the cycle [kWh]" + ("" if n == 1 else " (best final drive)"))
     ax.legend(fontsize=8, loc="upper right")
+    name = ", ".join(f"{int(k)}/{nt}" for k in best[:-1]) + f", fd {int(best[-1])}/{nt}"
     cap = (f"Energy over the {problem.cycle.name.upper()} for every feasible design "
-           f"({int(feasible.sum())} designs); optimum {'/'.join(str(int(k)) for k in best)} "
-           f"over {nt}")
+           f"({int(feasible.sum())} designs); optimum {name}")
     ax.set_title(cap, fontsize=8)
     return fig, cap
 
@@ -144,7 +146,8 @@ def _operating_points_figure(problem, teeth, ts, extra_gearbox=True):
     if has_gb:
         for j in range(n):
             m = moving & (g == j)
-            cs = gearbox_maps.gearbox_map_axes(axes[j], problem, teeth, j, om[m], tq[m])
+            cs = gearbox_maps.gearbox_map_axes(axes[j], problem, teeth, j, om[m], tq[m],
+                                               color=GEAR_COLORS[j % len(GEAR_COLORS)] if n > 1 else "red")
             fig.colorbar(cs, ax=axes[j], shrink=0.85).set_label("gearbox efficiency [%]")
     cs = motor_map_figure(axes[-1], problem.motor, om[moving], tq[moving], g[moving] if n > 1 else None,
                           title="Motor efficiency [%] with the operating points")

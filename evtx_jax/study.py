@@ -302,6 +302,19 @@ def run_sweep(cfg, out_dir: str | Path) -> dict:
     return summary
 
 
+def write_error_summary(out_dir, cfg, error: Exception) -> None:
+    """summary.json of a job that has no result (status "error" and the message)."""
+    from omegaconf import OmegaConf
+
+    c = cfg if isinstance(cfg, dict) else OmegaConf.to_container(cfg, resolve=False)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "summary.json").write_text(json.dumps({
+        "status": "error", "error": str(error),
+        "transmission": (c.get("transmission") or {}).get("name"),
+        "cycle": (c.get("cycle") or {}).get("name"), "best": None}, indent=2, default=str))
+
+
 def _print_summary(s: dict, out: Path) -> None:
     b = s["best"]
     g = " x ".join(f"{k}/{b['teeth']['pinion']}" for k in b["teeth"]["gears"])

@@ -10,10 +10,12 @@ import sys
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from .config import ConfigError
 from .cycles import CycleError
+from .study import write_error_summary
 
 
 @hydra.main(config_path="../conf", config_name="sweep", version_base="1.3")
@@ -21,10 +23,15 @@ def main(cfg: DictConfig):
     logging.getLogger("jax._src.xla_bridge").setLevel(logging.WARNING)
     from .study import run_sweep
 
+    hc = HydraConfig.get()
     try:
-        return run_sweep(cfg, HydraConfig.get().runtime.output_dir)["best"]["energy_kwh"]
+        return run_sweep(cfg, hc.runtime.output_dir)["best"]["energy_kwh"]
     except (ConfigError, CycleError) as e:
         print(f"evtx-jax: error: {e}", file=sys.stderr)
+        if hc.mode == RunMode.MULTIRUN:
+            # one job of a study without a result must not end the other jobs
+            write_error_summary(hc.runtime.output_dir, cfg, e)
+            return None
         sys.exit(2)
 
 

@@ -24,12 +24,26 @@ evaluate() {  # evaluate <run dir> [overrides...]
 }
 
 multirun() {  # multirun <sweep dir> [overrides...]; then aggregates the jobs
+  # A job that leaves no design (exit 2) ends the multirun; the jobs done so far are still
+  # aggregated and the failure is reported (the script goes on).
   local d=$1; shift
   [[ "$RESUME" == 1 ]] || rm -rf "$d"
   echo ">> $PY -m evtx_jax.sweep -m +vehicle=leaf $* hydra.sweep.dir=$d" >&2
+  local rc=0
   $PY -m evtx_jax.sweep -m +vehicle=leaf "$@" sweep.resume=$RES sweep.progress=false \
-      sweep.plots=false "hydra.sweep.dir=$d"
-  $PY -m evtx_jax.aggregate "$d"
+      sweep.plots=false "hydra.sweep.dir=$d" || rc=$?
+  [[ $rc == 0 ]] || echo "!! multirun $d: a job failed (exit $rc); aggregating the jobs that finished" >&2
+  $PY -m evtx_jax.aggregate "$d" || true
+}
+
+multirun_evaluate() {  # multirun_evaluate <sweep dir> [overrides...]: one design, many settings
+  local d=$1; shift
+  rm -rf "$d"
+  echo ">> $PY -m evtx_jax.evaluate -m +vehicle=leaf $* hydra.sweep.dir=$d" >&2
+  local rc=0
+  $PY -m evtx_jax.evaluate -m +vehicle=leaf "$@" sweep.plots=false "hydra.sweep.dir=$d" || rc=$?
+  [[ $rc == 0 ]] || echo "!! multirun $d: a job failed (exit $rc)" >&2
+  $PY -m evtx_jax.aggregate "$d" || true
 }
 
 # wants <part> <args...>: true when the part is selected (no args = every part)

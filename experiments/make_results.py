@@ -32,21 +32,25 @@ PAPER = {   # Table 3 (CADC): design teeth over N_t = 17 and E_ac(t_f) [kWh]
 }
 PAPER_FEASIBLE = {"fgt": 355, "2gt": 65820}      # Results: feasible designs
 PAPER_TIME_S = {"fgt": 40.0, "2gt": 7 * 3600.0}  # Results: computation time
+PAPER_HARDWARE = "AMD Ryzen 5 5600x CPU and NVIDIA GeForce RTX 3070 Ti GPU"
 PAPER_NEDC = {"battery_kwh": 1.37, "wh_per_km": 125.7, "oem_wh_per_km": 126.0}
 PAPER_2GT_SAVING_PCT = 0.8        # 2GT vs the constrained FGT (Results)
 PAPER_NONE_VS_CONSTR_PCT = 2.2    # unconstrained vs constrained FGT (Results)
 PAPER_NONE_INCLINATION_DEG = 5.0  # what the unconstrained FGT optimum can climb (Results)
 PAPER_BETA_MAX_DEG = 7.5          # Table 2
 PAPER_BASELINE_TEXT = (1.88, 4.24)  # Validation: "gamma_1 ~ 1.88, gamma_fd ~ 4.24"
+PAPER_SIGMA_S_MPA = 0.625         # Appendix table: the printed shaft stress sigma_s
 
 # ---------------------------------------------------------------- our runs
 TABLE3_RUNS = [  # (key of PAPER, run dir under table3/, our label, the script part)
-    ("baseline", "fgt_baseline", "FGT baseline (evaluate 31/17, 74/17)", "baseline"),
+    ("baseline", "fgt_baseline", "FGT baseline (`design=leaf_baseline`)", "baseline"),
     ("fgt_constr", "fgt_paper", "FGT, gradeability as printed (`constraints=paper`)", "fgt"),
     ("fgt_constr", "fgt_launch_peak_accel",
      "FGT, launch on the slope at a_max (`constraints=launch_peak_accel`)", "fgt"),
     ("fgt_none", "fgt_none", "FGT, no gradeability (`constraints=none`)", "fgt"),
     ("2gt", "2gt_paper", "2GT, full grid (`constraints=paper`)", "2gt"),
+    ("2gt", "2gt_launch_peak_accel", "2GT, full grid (`constraints=launch_peak_accel`)",
+     "2gt_launch"),
     ("2gt", "2gt_paper_step2", "2GT, every 2nd tooth (`teeth_step=2`, `constraints=paper`)",
      "2gt_coarse"),
 ]
@@ -63,21 +67,29 @@ STUDIES = [  # (dir under out/, title, what it answers, command)
      "than the paper's, to keep it to minutes on a CPU).",
      "bash experiments/study_inclination.sh 2gt"),
     ("studies/cycles_fgt", "Drive cycle, FGT",
-     "Does the optimal reducer depend on the mission? CADC, WLTC class 3b, NEDC, and the "
-     "CADC with the 150 km/h motorway part (compare Wh/km across cycles; E_ac is per cycle).",
+     "Does the optimal reducer depend on the mission? `cadc`, `wltc3b`, `nedc` and "
+     "`cadc_motorway150` (the CADC with its faster motorway part); compare Wh/km across "
+     "cycles, E_ac is per cycle.",
      "bash experiments/study_cycles.sh fgt"),
     ("studies/cycles_2gt", "Drive cycle, 2GT (teeth_step=3)",
      "The same for the 2GT on every third tooth count.",
      "bash experiments/study_cycles.sh 2gt"),
     ("studies/pinion_fgt", "Pinion teeth N_t, FGT",
-     "The paper fixes N_t = 17 (ratio step 1/17). What do 15 and 19 pinion teeth change?",
+     f"The paper fixes N_t = {PAPER_PINION} (ratio step 1/{PAPER_PINION}). What do a "
+     "smaller and a larger pinion (`transmission.pinion_teeth`) change?",
      "bash experiments/study_pinion.sh fgt"),
     ("studies/pinion_2gt", "Pinion teeth N_t, 2GT (teeth_step=3)",
      "The same for the 2GT on every third tooth count.",
      "bash experiments/study_pinion.sh 2gt"),
     ("models/shaft_sizing", "Model choice: shaft sizing",
-     "`tau_allow` (ours: shafts sized for 40 MPa torsional stress) vs `paper` (the printed "
-     "sigma_s = 0.625 MPa): gearbox mass, inertia and churning change with the shafts.",
+     "`tau_allow` (ours: shafts sized for the allowable torsional stress "
+     "`gearbox.layout.tau_allow`) vs `paper` (the printed "
+     f"sigma_s = {PAPER_SIGMA_S_MPA} MPa): gearbox mass, inertia and churning change with the shafts.",
+     "bash experiments/model_choices.sh shaft_sizing"),
+    ("models/shaft_sizing_baseline", "Model choice: shaft sizing, the baseline design",
+     "With the printed sigma_s no design can follow the CADC, so the sweep above has no "
+     "result for `paper`; here the baseline reducer (`design=leaf_baseline`) is evaluated under both "
+     "sizings: its gearbox mass and energy.",
      "bash experiments/model_choices.sh shaft_sizing"),
     ("models/immersion", "Model choice: oil immersion",
      "Which gears dip into the oil (`final_drive` ours, `all_gears`, `none`): the churning "
@@ -88,8 +100,8 @@ STUDIES = [  # (dir under out/, title, what it answers, command)
      "at the middle of the step).",
      "bash experiments/model_choices.sh scheme"),
     ("models/map_scaling", "Model choice: motor map scaling",
-     "The measured map reaches 280 N m, Table 1 says 287 N m: scale it (`linear`, ours) or "
-     "use it as measured (`none`).",
+     "The measured map's torque axis ends below Table 1's T_max: scale it to T_max "
+     "(`linear`, ours) or use it as measured (`none`).",
      "bash experiments/model_choices.sh map_scaling"),
 ]
 
@@ -137,7 +149,9 @@ def ratio_str(gears, fd, nt) -> str:
     return " ".join(f"{k / nt:.3f}" for k in gears) + f"; {fd / nt:.3f}"
 
 
-def pct(a, b) -> float:
+def pct(a, b) -> float | None:
+    if a is None or b is None:
+        return None
     return 100.0 * (a - b) / b
 
 
@@ -194,7 +208,7 @@ def grade_threshold(run: Path) -> dict | None:
 
 
 def shrink_png(src: Path, dst: Path, max_px: int = 1400) -> None:
-    """Copy a figure, downscaled to max_px and palettised to keep the repository small."""
+    """Copy a figure, downscaled to max_px and palettised (keeps the repository small)."""
     try:
         from PIL import Image
     except ImportError:
@@ -203,7 +217,8 @@ def shrink_png(src: Path, dst: Path, max_px: int = 1400) -> None:
     with Image.open(src) as im:
         im = im.convert("RGB")
         im.thumbnail((max_px, max_px), Image.LANCZOS)
-        im.quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(dst, optimize=True)
+        im.quantize(colors=256, method=Image.Quantize.FASTOCTREE,
+                    dither=Image.Dither.NONE).save(dst, optimize=True)
 
 
 # ---------------------------------------------------------------- sections
@@ -237,7 +252,7 @@ def section_table3(out: Path, lines: list[str]) -> dict:
         vs_base = pct(e, base["best"]["energy_kwh"]) if base else None
         if s.get("n_feasible") is not None:
             tr = s["transmission"]
-            pf = PAPER_FEASIBLE.get(tr) if key != "fgt_none" else None
+            pf = PAPER_FEASIBLE.get(tr) if (key != "fgt_none" and "step" not in name) else None
             feas = f"{s['n_feasible']:,}" + (f" ({pf:,})" if pf else "")
         else:
             feas = "(one design)"
@@ -285,20 +300,27 @@ def section_counts_and_savings(out: Path, runs: dict, lines: list[str]) -> None:
     if fl and fn:
         rows.append(f"| unconstrained vs launch-rule FGT [%] | {-PAPER_NONE_VS_CONSTR_PCT:+.1f} | "
                     f"{pct(fn['best']['energy_kwh'], fl['best']['energy_kwh']):+.2f} |")
-    for lab, s in (("printed-rule", fp), ("launch-rule", fl)):
-        if two and s:
-            rows.append(f"| 2GT{' (teeth_step=2)' if two_name.endswith('step2') else ''} vs "
-                        f"{lab} FGT [%] | {-PAPER_2GT_SAVING_PCT:+.1f} (Table 3: "
+    two_l = runs.get("2gt_launch_peak_accel")
+    for lab2, t2, labf, sf in (("2GT" + (" (teeth_step=2)" if two_name.endswith("step2") else "")
+                                + ", printed rule", two, "printed-rule", fp),
+                               ("2GT, launch rule", two_l, "launch-rule", fl)):
+        if t2 and sf:
+            rows.append(f"| {lab2} vs {labf} FGT [%] | {-PAPER_2GT_SAVING_PCT:+.1f} (Table 3: "
                         f"{pct(pe['2gt'], pe['fgt_constr']):+.2f}) | "
-                        f"{pct(two['best']['energy_kwh'], s['best']['energy_kwh']):+.2f} |")
+                        f"{pct(t2['best']['energy_kwh'], sf['best']['energy_kwh']):+.2f} |")
+    if two_l:
+        rows.append(f"| 2GT candidates / pass top speed + gradeability / feasible on the CADC, "
+                    f"`constraints=launch_peak_accel` | - / - / {PAPER_FEASIBLE['2gt']:,} | "
+                    f"{two_l['n_candidates']:,} / {two_l['n_static_feasible']:,} / "
+                    f"{two_l['n_feasible']:,} |")
     for lab, s in (("FGT sweep (printed rule)", fp), ("2GT sweep" + (" (teeth_step=2)" if two_name.endswith("step2") else ""), two)):
         if s and s.get("timing_s"):
             t = s["timing_s"]
             pt = PAPER_TIME_S["fgt" if lab.startswith("FGT") else "2gt"]
-            rows.append(f"| computation time, {lab} [s] | {pt:,.0f} (Ryzen 5600X + RTX 3070 Ti) | "
+            rows.append(f"| computation time, {lab} [s] | {pt:,.0f} ({PAPER_HARDWARE}) | "
                         f"{t['total']:,.0f} ({t.get('compile') or 0:.0f} compile, "
                         f"{t.get('evaluate') or 0:.0f} evaluate; {s['n_evaluated']:,} designs evaluated; "
-                        f"{s['device'].split(' (')[0]}, 2 shared cores) |")
+                        f"{s['device']}, a machine shared with other jobs) |")
     lines += rows + [""]
     section_gradeability(out, runs, lines)
 
@@ -326,7 +348,8 @@ def section_gradeability(out: Path, runs: dict, lines: list[str]) -> None:
                       ("fgt_paper", "our optimum, printed rule"),
                       ("fgt_launch_peak_accel", "our optimum, launch rule"),
                       ("fgt_none", "our optimum, no gradeability"),
-                      ("2gt_paper", "our 2GT optimum (1st gear)"),
+                      ("2gt_paper", "our 2GT optimum, printed rule (1st gear)"),
+                      ("2gt_launch_peak_accel", "our 2GT optimum, launch rule (1st gear)"),
                       ("2gt_paper_step2", "our 2GT optimum, teeth_step=2 (1st gear)")):
         s = runs.get(name)
         if s:
@@ -356,25 +379,25 @@ def section_paper_designs(out: Path, runs: dict, lines: list[str]) -> None:
               "Each of the paper's optimal designs evaluated with our model on the CADC, against "
               "our optimum of the same problem: how flat the optimum is, and whether the model "
               "or the design explains the gap.", "",
-              "| paper's design | our E_ac of it [kWh] | our optimum [kWh] | gap [%] "
+              "| paper's design | our E_ac of it [kWh] | our optima [kWh] | gap [%] "
               "| battery [Wh/km] | gearbox [kg] | shifts |", "|---|---:|---:|---:|---:|---:|---:|"]
     ours_for = {"fgt_constr": ["fgt_paper", "fgt_launch_peak_accel"], "fgt_none": ["fgt_none"],
-                "2gt": ["2gt_paper", "2gt_paper_step2"]}
+                "2gt": ["2gt_paper", "2gt_launch_peak_accel", "2gt_paper_step2"]}
     for key, name, s in got:
         if s is None:
             continue
         p = PAPER[key]
         b = s["best"]
         opts = [(n, runs.get(n)) for n in ours_for[key] if runs.get(n)]
-        if opts:
-            n0, o = opts[-1] if key == "fgt_constr" else opts[0]
+        refs, gaps = [], []
+        for n0, o in opts:
             oe = o["best"]["energy_kwh"]
-            ref = f"{oe:.3f} (`{n0}`)"
-            gap = f(pct(b["energy_kwh"], oe), 2, True)
-        else:
-            ref, gap = "n/a", "n/a"
+            refs.append(f"{oe:.3f} (`{n0}`)")
+            gaps.append(f"{f(pct(b['energy_kwh'], oe), 2, True)} vs `{n0}`")
+        ref = "; ".join(refs) or "n/a"
+        gap = "; ".join(gaps) or "n/a"
         lines.append(f"| {p['label']} {design_str(p['gears'], p['fd'], PAPER_PINION)} | "
-                     f"{b['energy_kwh']:.3f}{'' if s.get('feasible', True) else ' (INFEASIBLE)'} | "
+                     f"{f(b['energy_kwh'], 3) if s.get('feasible', True) else 'infeasible: cannot follow the CADC'} | "
                      f"{ref} | {gap} | {f(b['battery_wh_per_km'], 1)} | "
                      f"{f(b['gearbox_mass_kg'], 1)} | {b['n_shifts']} |")
     lines.append("")
@@ -388,9 +411,15 @@ def section_nedc(out: Path, lines: list[str]) -> None:
         return
     b = s["best"]
     w = b["battery_wh_per_km"]
+    cfg = run_config(out / "table3" / "fgt_baseline_nedc") or {}
+    mot = cfg.get("motor", {})
+    eff = (f" (inverter {100 * mot['inverter_efficiency']:.1f} %, battery "
+           f"{100 * mot['battery_efficiency']:.1f} %, `motor.inverter_model="
+           f"{mot.get('inverter_model')}`)") if "inverter_efficiency" in mot else ""
+    implied = PAPER_NEDC["battery_kwh"] * 1000 / b["distance_km"]
     lines += [
-        "The 2012 Leaf reducer (31/17, 74/17) on the NEDC, battery energy with the paper's "
-        "fixed inverter (95 %) and battery (97.5 %) efficiencies.", "",
+        f"The 2012 Leaf reducer ({design_str(b['teeth']['gears'], b['teeth']['final_drive'], b['teeth']['pinion'])}) on the NEDC, battery energy with the paper's "
+        f"fixed inverter and battery efficiencies{eff}.", "",
         "| quantity | OEM | paper | ours |", "|---|---:|---:|---:|",
         f"| battery energy over the NEDC [kWh] | - | {PAPER_NEDC['battery_kwh']:.2f} | "
         f"{b['battery_energy_kwh']:.3f} |",
@@ -402,11 +431,18 @@ def section_nedc(out: Path, lines: list[str]) -> None:
         f"{pct(PAPER_NEDC['wh_per_km'], PAPER_NEDC['oem_wh_per_km']):+.1f} | "
         f"{pct(w, PAPER_NEDC['oem_wh_per_km']):+.1f} |",
         f"| E_ac (motor input) over the NEDC [kWh] | - | - | {b['energy_kwh']:.3f} |",
-        f"| gearbox mass [kg] | - | - | {b['gearbox_mass_kg']:.1f} |", ""]
+        f"| gearbox mass [kg] | - | - | {b['gearbox_mass_kg']:.1f} |", "",
+        f"Our battery energy per km is {pct(w, PAPER_NEDC['oem_wh_per_km']):+.1f} % off the "
+        f"OEM's figure, the same direction as the CADC offset of the baseline (see above): "
+        "the vehicle, cycle and motor-map data are shared, the paper's own E_ac bookkeeping is "
+        "unknown (missing data). The paper's two NEDC numbers do not agree with each other "
+        f"either: {PAPER_NEDC['battery_kwh']:.2f} kWh over the NEDC's {b['distance_km']:.2f} km "
+        f"is {implied:.1f} Wh/km, not {PAPER_NEDC['wh_per_km']} (a paper inconsistency; "
+        f"{PAPER_NEDC['wh_per_km']} Wh/km would need {PAPER_NEDC['wh_per_km'] * b['distance_km'] / 1000:.3f} kWh).", ""]
 
 
 def section_studies(out: Path, figdir: Path, lines: list[str]) -> list[str]:
-    from evtx_jax.aggregate import AggregateError, aggregate
+    from evtx_jax.aggregate import AggregateError, aggregate, collect
 
     lines += ["## Studies", "",
               "Each study is one Hydra multirun (`-m`) followed by `python -m evtx_jax.aggregate "
@@ -425,15 +461,44 @@ def section_studies(out: Path, figdir: Path, lines: list[str]) -> list[str]:
                 continue
         name = sub.replace("/", "_")
         lines += [f"### {title}", "", what, "", f"Command: `{cmd}` (outputs `experiments/out/{sub}/`)", "",
-                  md.read_text().rstrip(), ""]
+                  md.read_text().rstrip(), "", reading(d), ""]
         png = d / "aggregate.png"
-        if png.is_file():
+        n_ok = sum(r["status"] == "ok" for r in collect(d))
+        if png.is_file() and sub.startswith("studies/") and n_ok > 1:   # a few figures only
             shrink_png(png, figdir / f"{name}.png")
             lines += [f"![{title}: E_ac and battery Wh/km of the best design per job]"
                       f"(figures/{name}.png)", ""]
     if notrun:
         lines += ["Not run yet: " + "; ".join(f"{t} (`{c}`)" for t, c in notrun) + ".", ""]
     return [t for t, _ in notrun]
+
+
+def reading(d: Path) -> str:
+    """One generated sentence per study: the spread of the optimum over the jobs."""
+    from evtx_jax.aggregate import collect
+
+    rows = collect(d)
+    ok = [r for r in rows if r["status"] == "ok" and r["energy_kwh"] is not None]
+    bad = [r["job"] for r in rows if r not in ok]
+    if not ok:
+        return "*Reading:* no job has a result."
+    if len(ok) == 1:
+        return (f"*Reading:* only job {ok[0]['job']} has a result"
+                + (f"; no result for job(s) {', '.join(bad)}." if bad else "."))
+    per_km = len({r["cycle"] for r in ok}) > 1
+    key, unit, nd = (("battery_wh_per_km", "Wh/km (battery; the cycles differ in length)", 1)
+                     if per_km else ("energy_kwh", "kWh (E_ac)", 4))
+    vals = [r[key] for r in ok]
+    lo, hi = min(vals), max(vals)
+    designs = {(r["pinion_teeth"], r["gear_teeth"], r["final_drive_teeth"]) for r in ok}
+    txt = (f"*Reading:* over the {len(ok)} jobs with a result the optimum spans "
+           f"{lo:.{nd}f} to {hi:.{nd}f} {unit}, a spread of {100 * (hi - lo) / lo:.2f} % of the "
+           f"lowest; ")
+    txt += ("the optimal design is the same in every job." if len(designs) == 1 else
+            f"{len(designs)} different optimal designs.")
+    if bad:
+        txt += f" No result for job(s) {', '.join(bad)}."
+    return txt
 
 
 def section_figures(out: Path, figdir: Path, lines: list[str]) -> None:
@@ -511,11 +576,14 @@ def deviations(out: Path, runs: dict) -> str:
                  "\"vs baseline\" columns). The paper does not publish its motor map, its "
                  "digitised cycle or its E_ac bookkeeping (motor input vs battery, regeneration "
                  "split), so the offset cannot be traced further: missing data.")
-        L.append(f"* **Baseline ratios.** Table 3 gives the baseline as 31/17 and 74/17 "
-                 f"({31 / 17:.3f}, {74 / 17:.3f}); the Validation text gives "
+        pb_ = PAPER["baseline"]
+        g_b, f_b = pb_["gears"][0] / PAPER_PINION, pb_["fd"] / PAPER_PINION
+        L.append(f"* **Baseline ratios.** Table 3 gives the baseline as "
+                 f"{design_str(pb_['gears'], pb_['fd'], PAPER_PINION)} "
+                 f"({g_b:.3f}, {f_b:.3f}); the Validation text gives "
                  f"gamma_1 ~ {PAPER_BASELINE_TEXT[0]}, gamma_fd ~ {PAPER_BASELINE_TEXT[1]}. We "
                  "evaluate the Table 3 teeth (a paper inconsistency; the overall ratios "
-                 f"{31 * 74 / 17 ** 2:.3f} and {PAPER_BASELINE_TEXT[0] * PAPER_BASELINE_TEXT[1]:.3f} "
+                 f"{g_b * f_b:.3f} and {PAPER_BASELINE_TEXT[0] * PAPER_BASELINE_TEXT[1]:.3f} "
                  "are close).")
     if fp:
         n = fp["n_feasible"]
@@ -524,36 +592,139 @@ def deviations(out: Path, runs: dict) -> str:
                  f"{PAPER_BETA_MAX_DEG} deg leaves {fp['n_static_feasible']:,} of "
                  f"{fp['n_candidates']:,} candidates and {n:,} are feasible on the CADC "
                  f"(paper: {PAPER_FEASIBLE['fgt']}); the cycle's own peak acceleration is the "
-                 "tighter demand, so the printed rule changes nothing and its optimum is the "
-                 "unconstrained one. The paper's 355 designs and its 55/17 x 38/17 optimum are "
+                 "tighter demand, so the printed rule changes nothing"
+                 + (" and its optimum is the unconstrained one" if fn and fn["best"]["teeth"] == fp["best"]["teeth"] else "")
+                 + f". The paper's {PAPER_FEASIBLE['fgt']} designs and its "
+                 f"{design_str(PAPER['fgt_constr']['gears'], PAPER['fgt_constr']['fd'], PAPER_PINION)} optimum are "
                  "only reachable with a stronger rule; `constraints=launch_peak_accel` "
                  "(launch on the slope *with* a_max, see `evtx_jax/designspace.py`) is the one "
                  "we found that binds"
                  + (f": {fl['n_feasible']:,} feasible designs, optimum "
                     f"{design_str(fl['best']['teeth']['gears'], fl['best']['teeth']['final_drive'], fl['best']['teeth']['pinion'])}."
                     if fl else "."))
+    shb = out / "models" / "shaft_sizing_baseline"
     sh = out / "models" / "shaft_sizing"
-    if (sh / "summary.json").exists() or any(sh.rglob("summary.json")) if sh.is_dir() else False:
-        rows = collect(sh)
-        by = {dict(r["overrides"]).get("gearbox.layout.shaft_sizing"): r for r in rows}
-        if "tau_allow" in by and "paper" in by:
-            a, b = by["tau_allow"], by["paper"]
-            L.append(f"* **Gearbox mass: model choice.** Our shafts are sized for an allowable "
-                     f"torsional stress (tau_allow = 40 MPa): the FGT optimum's gearbox weighs "
-                     f"{a['gearbox_mass_kg']:.1f} kg. With the printed sigma_s = 0.625 MPa "
-                     f"(`gearbox.layout.shaft_sizing=paper`) it weighs {b['gearbox_mass_kg']:.1f} kg "
-                     f"and the optimum moves to {_design_label(b)} at {b['energy_kwh']:.3f} kWh "
-                     f"({b['delta_energy_pct']:+.2f} % against ours). The printed value is "
-                     "physically implausible for steel shafts, so we default to the sized "
-                     "shafts; see the shaft-sizing study below.")
+    by = {}
+    if shb.is_dir() and any(shb.rglob("summary.json")):
+        by = {dict(r["overrides"]).get("gearbox.layout.shaft_sizing"): r for r in collect(shb)}
+    sweep_paper_failed = False
+    if sh.is_dir() and any(sh.rglob("summary.json")):
+        sweep_paper_failed = any(dict(r["overrides"]).get("gearbox.layout.shaft_sizing") == "paper"
+                                 and r["status"] == "no result" for r in collect(sh))
+    if "tau_allow" in by and "paper" in by:
+        a, b = by["tau_allow"], by["paper"]
+        L.append(f"* **Gearbox mass: model choice.** Our shafts are sized for an allowable "
+                 f"torsional stress (`gearbox.layout.shaft_sizing=tau_allow`, {tau_mpa(shb):.0f} MPa): the baseline "
+                 f"reducer's gearbox weighs {a['gearbox_mass_kg']:.1f} kg. With the printed "
+                 f"sigma_s = {PAPER_SIGMA_S_MPA} MPa (`shaft_sizing=paper`) the same reducer weighs "
+                 f"{b['gearbox_mass_kg']:.0f} kg"
+                 + (f" and cannot follow the CADC any more" if b["status"] == "infeasible" else
+                    f" and needs E_ac = {b['energy_kwh']:.3f} kWh ({b['delta_energy_pct']:+.1f} %)")
+                 + ("; in the sweep no design at all follows the CADC with those shafts" if sweep_paper_failed else "")
+                 + f". The printed stress is {tau_ratio(shb)} times below our allowable stress "
+                 "for steel shafts and would make Table 3 impossible, so we read it as a "
+                 "misprint and size the shafts physically (model choice; see the shaft-sizing "
+                 "studies below).")
+    ref = next((out / "table3" / n for n in ("fgt_paper", "fgt_launch_peak_accel", "fgt_none")
+                if runs.get(n)), None)
+    if ref is not None:
+        import math
+
+        cfg = run_config(ref)
+        v, m = cfg["vehicle"], cfg["motor"]
+        amax = cycle_a_max(ref)
+        rmT = float(v["wheel_radius_m"]) * float(v["mass_kg"]) / float(m["max_torque_nm"])
+        g, cr = float(v.get("gravity_ms2", 9.81)), float(v["rolling_resistance"])
+        need_flat = rmT * (g * cr + amax)                   # launch at a_max on the flat
+        b = math.radians(PAPER_BETA_MAX_DEG)
+        need_launch = rmT * (g * (cr * math.cos(b) + math.sin(b)) + amax)
+        need_printed = rmT * g * (cr * math.cos(b) + math.sin(b))
+        pn, pc, p2 = PAPER["fgt_none"], PAPER["fgt_constr"], PAPER["2gt"]
+        G = lambda p: p["gears"][0] * p["fd"] / PAPER_PINION ** 2  # noqa: E731
+        a_paper = G(pn) / rmT - g * cr
+        L.append(f"* **The paper's unconstrained optimum cannot follow our CADC.** Its "
+                 f"{design_str(pn['gears'], pn['fd'], PAPER_PINION)} has gamma_1 gamma_fd = "
+                 f"{G(pn):.3f}; at T_max = {float(m['max_torque_nm']):.0f} N m it accelerates the "
+                 f"{float(v['mass_kg']):.0f} kg car at most {a_paper:.3f} m/s^2 on the flat, while our "
+                 f"CADC (`cycle.scheme={cfg['cycle'].get('scheme')}`) peaks at "
+                 f"a_max = {amax:.3f} m/s^2 (needs gamma_1 gamma_fd >= {need_flat:.3f}). So the "
+                 "paper's cycle data or its a_max differed from ours (missing data), and every "
+                 "design below that product is infeasible here: this is why our unconstrained "
+                 "optimum sits on the cycle-feasibility edge at a higher ratio than the paper's.")
+        L.append(f"* **Which gradeability rule the paper used.** The printed rule needs "
+                 f"gamma_1 gamma_fd >= {need_printed:.3f} at {PAPER_BETA_MAX_DEG} deg, far below "
+                 f"what the cycle already demands ({need_flat:.3f}), so as printed it cannot bind "
+                 f"and cannot produce the paper's {PAPER_NONE_VS_CONSTR_PCT} % penalty. Launching on the slope with the "
+                 f"cycle's a_max needs {need_launch:.3f}: the paper's 2GT first gear "
+                 f"{p2['gears'][0]}/{PAPER_PINION} x {p2['fd']}/{PAPER_PINION} = {G(p2):.3f} sits "
+                 f"exactly on that bound with our data, and its constrained FGT "
+                 f"{design_str(pc['gears'], pc['fd'], PAPER_PINION)} = {G(pc):.3f} just below it. "
+                 "We therefore take `constraints=launch_peak_accel` as the paper's effective rule "
+                 "(a paper inconsistency between the printed formula and the results); the "
+                 "constrained FGT optimum differs from the paper's by a few teeth along the same "
+                 "hyperbola, where E_ac is flat (see \"The paper's optima in our model\").")
+    t2p, t2l = runs.get("2gt_paper"), runs.get("2gt_launch_peak_accel")
+    if t2p and t2l and fp and fl:
+        sp = pct(t2p["best"]["energy_kwh"], fp["best"]["energy_kwh"])
+        sl = pct(t2l["best"]["energy_kwh"], fl["best"]["energy_kwh"])
+        same = t2p["best"]["teeth"] == t2l["best"]["teeth"]
+        txt = (f"* **The 2GT saving depends on the FGT it is compared with.** Against the FGT of "
+               f"the printed rule (which that rule does not constrain) our 2GT saves "
+               f"{-sp:.2f} % (paper: {PAPER_2GT_SAVING_PCT} %); against the FGT of the launch rule "
+               f"it saves {-sl:.2f} %. ")
+        if same:
+            txt += ("The 2GT optimum is the same design under both rules: its first gear carries "
+                    "the gradeability demand and the second gear the cruising, so the 2GT pays "
+                    "almost nothing for gradeability")
+            inc = out / "studies" / "inclination_2gt"
+            if inc.is_dir() and any(inc.rglob("summary.json")):
+                es = [r["energy_kwh"] for r in collect(inc) if r["energy_kwh"] is not None]
+                if len(es) > 1:
+                    txt += (f" (2GT gradeability study: {100 * (max(es) - min(es)) / min(es):.2f} % "
+                            "between the lightest and the heaviest demand)")
+            txt += (". In our model the paper's saving is matched only by the pairing in which "
+                    "the rule constrains neither transmission; with the binding launch rule on "
+                    "both, the saving is larger. The paper does not let us tell which pairing "
+                    "its number is (missing data).")
+        L.append(txt)
+    sc = out / "models" / "scheme"
+    if sc.is_dir() and any(sc.rglob("summary.json")):
+        rr = {dict(r["overrides"]).get("cycle.scheme"): r for r in collect(sc)}
+        if "euler_forward" in rr and "midpoint" in rr and rr["midpoint"]["energy_kwh"]:
+            L.append(f"* **Discretisation matters at the percent level.** With the midpoint rule "
+                     f"instead of the paper's Euler forward the FGT optimum needs "
+                     f"{rr['midpoint']['energy_kwh']:.3f} kWh instead of "
+                     f"{rr['euler_forward']['energy_kwh']:.3f} kWh "
+                     f"({rr['midpoint']['delta_energy_pct']:+.2f} %): the same order as the "
+                     "differences between the Table 3 rows, so absolute E_ac values from "
+                     "different codes are only comparable with the same scheme and cycle data.")
+    if fp and fl:
+        d1 = pct(fp["best"]["energy_kwh"], runs["fgt_none"]["best"]["energy_kwh"]) if fn else None
+        L.append(f"* **Float32 round-off.** Our sweeps run in float32 (`sweep.precision`): the "
+                 f"same design evaluated in two sweeps that differ only in the gradeability rule "
+                 f"(`fgt_paper`, `fgt_none`) differs by {f(d1, 4, True)} % in E_ac (the chunks "
+                 "are batched differently); designs closer than that are ties.")
+    tcfg = (run_config(out / "table3" / "fgt_paper") or {}).get("transmission", {})
+    grid = (f"gamma in [{tcfg.get('ratio_min')}, {tcfg.get('ratio_max')}] step "
+            f"1/{tcfg.get('pinion_teeth')}") if tcfg else "the integer teeth grid"
     L.append("* **Feasible-design counts.** Our counts come from our enumeration: the teeth grid "
-             "gamma in [1, 5] step 1/17, the top-speed bound, the gradeability rule, and the "
+             f"{grid}, the top-speed bound, the gradeability rule, and the "
              "cycle feasibility that the evaluation decides (the motor follows every step in "
-             "some gear). The paper does not say how its 355 and 65,820 were counted "
+             f"some gear). The paper does not say how its {PAPER_FEASIBLE['fgt']} and "
+             f"{PAPER_FEASIBLE['2gt']:,} were counted "
              "(e.g. whether v_max and a_max were checked with or without the gearbox losses and "
              "mass), so the counts are not expected to match; missing data.")
     L.append("")
     return "\n".join(L)
+
+
+def tau_mpa(study: Path) -> float:
+    cfg = next((run_config(p.parent.parent) for p in sorted(study.rglob(".hydra/config.yaml"))), None)
+    return float(cfg["gearbox"]["layout"]["tau_allow"]) / 1e6
+
+
+def tau_ratio(study: Path) -> str:
+    return f"{tau_mpa(study) / PAPER_SIGMA_S_MPA:.0f}"
 
 
 def _design_label(r: dict) -> str:

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Paper Table 3 (CADC) and the NEDC validation.
 #   bash experiments/paper_table3.sh            # every part
-#   bash experiments/paper_table3.sh fgt nedc   # only some parts: baseline fgt nedc paper_designs 2gt 2gt_coarse
+#   bash experiments/paper_table3.sh fgt nedc   # only some parts: baseline fgt nedc paper_designs 2gt 2gt_launch 2gt_coarse
 # Outputs: experiments/out/table3/<run>/{summary.json,designs.csv,*.png}
 source "$(dirname "$0")/_common.sh"
 T=$OUT/table3
@@ -19,6 +19,10 @@ fi
 if wants 2gt "$@"; then
   # optimal 2GT on the full teeth grid (the paper's 65,820-design problem; slow on a CPU)
   sweep $T/2gt_paper transmission=2gt cycle=cadc constraints=paper
+fi
+if wants 2gt_launch "$@"; then
+  # the 2GT with the launch rule (the paper's effective gradeability rule), full grid
+  sweep $T/2gt_launch_peak_accel transmission=2gt cycle=cadc constraints=launch_peak_accel
 fi
 if wants 2gt_coarse "$@"; then
   # the same on every second tooth count (a quick stand-in while the full grid is slow)
