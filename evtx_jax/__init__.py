@@ -1,3 +1,41 @@
-"""evtx-jax: JAX-accelerated control and design co-optimisation of EV transmissions."""
+"""evtx-jax: JAX-accelerated control and design co-optimisation of EV transmissions.
+
+The public API (a thin re-export; each name lives in the module of its concept):
+
+* data and models: :func:`load_cycle`, :class:`Cycle`, :class:`Vehicle`,
+  :func:`load_leaf_motor`, :class:`Motor`;
+* gearboxes: :class:`AbstractGearbox`, :class:`FixedEfficiencyGearbox`,
+  :class:`AnalyticGearbox` (:func:`build_analytic_gearbox`), the layout
+  :func:`design_gearbox` with :class:`LayoutParams`;
+* the co-design problem: :class:`Problem`, :func:`evaluate_design`,
+  :func:`evaluate_designs`, :func:`simulate_design`, :class:`Status`;
+* optimal control: :func:`solve_dp` (``evtx_jax.dp.solve``), :class:`ShiftParams`;
+* studies: :func:`run_sweep`, :func:`run_evaluate`, :func:`build_problem`,
+  :func:`enumerate_designs`.
+"""
+
+from .codesign import (DesignResult, Problem, Status, evaluate_design, evaluate_designs,
+                       simulate_design)
+from .config import build_problem
+from .cycles import Cycle, CycleError, load_cycle
+from .designspace import enumerate_designs
+from .dp import DPSolution
+from .dp import solve as solve_dp
+from .gearbox import AbstractGearbox, FixedEfficiencyGearbox, GearboxState
+from .gearbox_analytic import AnalyticGearbox, build_analytic_gearbox
+from .layout import GearboxLayout, LayoutParams, design_gearbox
+from .motor import Motor, load_leaf_motor
+from .shifting import ShiftParams
+from .study import run_evaluate, run_sweep
+from .vehicle import Vehicle
 
 __version__ = "0.1.0"
+
+__all__ = [
+    "AbstractGearbox", "AnalyticGearbox", "Cycle", "CycleError", "DPSolution", "DesignResult",
+    "FixedEfficiencyGearbox", "GearboxLayout", "GearboxState", "LayoutParams", "Motor",
+    "Problem", "ShiftParams", "Status", "Vehicle", "build_analytic_gearbox", "build_problem",
+    "design_gearbox", "enumerate_designs", "evaluate_design", "evaluate_designs",
+    "load_cycle", "load_leaf_motor", "run_evaluate", "run_sweep", "simulate_design",
+    "solve_dp",
+]

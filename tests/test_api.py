@@ -1,0 +1,24 @@
+"""The thin public API: every exported name exists and the top-level pieces compose."""
+
+import jax.numpy as jnp
+import pytest
+
+import evtx_jax
+
+
+def test_exports_exist():
+    for name in evtx_jax.__all__:
+        assert hasattr(evtx_jax, name), name
+
+
+def test_top_level_pieces_compose_fixed_efficiency():
+    cyc = evtx_jax.load_cycle("nedc")
+    veh = evtx_jax.Vehicle.create(mass_kg=1513, frontal_area_m2=2.27, drag_coefficient=0.29,
+                                  rolling_resistance=0.01, wheel_radius_m=0.327,
+                                  wheel_mass_kg=20, regen_fraction=0.55)
+    prob = evtx_jax.Problem(vehicle=veh, motor=evtx_jax.load_leaf_motor(),
+                            gearbox=evtx_jax.FixedEfficiencyGearbox(1, 0.97), cycle=cyc)
+    res = evtx_jax.evaluate_design(prob, jnp.array([31, 74]))
+    # NEDC at ~1.2 kWh at the motor's input for a Leaf-like car
+    assert 1.0 < float(res.energy) / 3.6e6 < 1.4
+    assert int(res.status) == evtx_jax.Status.OK
