@@ -24,6 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Bool, Float, Int
 
+from . import dp, shifting
 from .cycles import Cycle
 from .gearbox import AbstractGearbox
 from .motor import Motor
@@ -108,8 +109,6 @@ def _solve(problem: Problem, teeth):
         shift_e = jnp.zeros((n,), dtype)
         total = jnp.sum(cost[:, 0])
     else:
-        from . import dp, shifting
-
         sc = shifting.shift_cost_matrix(op.omega_m, op.torque_m, state.inertia_in,
                                         state.inertia_out, state.actuation_energy,
                                         problem.shift, max_step=problem.max_shift_step)
