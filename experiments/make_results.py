@@ -438,7 +438,23 @@ def section_nedc(out: Path, lines: list[str]) -> None:
         "unknown (missing data). The paper's two NEDC numbers do not agree with each other "
         f"either: {PAPER_NEDC['battery_kwh']:.2f} kWh over the NEDC's {b['distance_km']:.2f} km "
         f"is {implied:.1f} Wh/km, not {PAPER_NEDC['wh_per_km']} (a paper inconsistency; "
-        f"{PAPER_NEDC['wh_per_km']} Wh/km would need {PAPER_NEDC['wh_per_km'] * b['distance_km'] / 1000:.3f} kWh).", ""]
+        f"{PAPER_NEDC['wh_per_km']} Wh/km would need {PAPER_NEDC['wh_per_km'] * b['distance_km'] / 1000:.3f} kWh).",
+        "",
+        "What the model leaves out and could close the gap: the car's auxiliary consumers "
+        "(12 V network, controls, cabin) are not modelled, by the paper nor here. Spread over "
+        f"the cycle's {s_duration(cfg, b):.0f} s, the missing "
+        f"{(PAPER_NEDC['oem_wh_per_km'] - w) * b['distance_km']:.1f} Wh would be a constant "
+        f"{(PAPER_NEDC['oem_wh_per_km'] - w) * b['distance_km'] * 3600 / s_duration(cfg, b):.0f} W "
+        "at the battery: the order of a car's 12 V base load. This is an estimate of what would "
+        "be needed, not a fitted parameter.", ""]
+
+
+def s_duration(cfg: dict, b: dict) -> float:
+    """Duration [s] of the run's cycle (from the packaged or given cycle file)."""
+    from evtx_jax.cycles import load_cycle
+
+    name = (cfg.get("cycle") or {}).get("name", "nedc")
+    return load_cycle(str(name)).duration_s
 
 
 def section_studies(out: Path, figdir: Path, lines: list[str]) -> list[str]:
