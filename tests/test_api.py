@@ -22,3 +22,20 @@ def test_top_level_pieces_compose_fixed_efficiency():
     # NEDC at ~1.2 kWh at the motor's input for a Leaf-like car
     assert 1.0 < float(res.energy) / 3.6e6 < 1.4
     assert int(res.status) == evtx_jax.Status.OK
+
+
+def test_vehicle_file_and_missing_vehicle(tmp_path):
+    from evtx_jax.config import ConfigError, build_vehicle, resolve_vehicle_cfg
+
+    car = tmp_path / "car.yaml"
+    car.write_text("name: mycar\nmass_kg: 1200\nfrontal_area_m2: 2.0\ndrag_coefficient: 0.3\n"
+                   "rolling_resistance: 0.009\nwheel_radius_m: 0.31\n")
+    v = build_vehicle(resolve_vehicle_cfg({"vehicle_file": str(car), "vehicle": {"mass_kg": 1250}}))
+    assert float(v.mass) == 1250.0 and float(v.wheel_radius) == pytest.approx(0.31)
+    with pytest.raises(ConfigError, match=r"\+vehicle=leaf"):
+        resolve_vehicle_cfg({})
+    with pytest.raises(ConfigError, match="vehicle_file"):
+        resolve_vehicle_cfg({"vehicle_file": str(tmp_path / "none.yaml")})
+    with pytest.raises(ConfigError, match="unknown field"):
+        build_vehicle({"mass_kg": 1, "frontal_area_m2": 1, "drag_coefficient": 0.3,
+                       "rolling_resistance": 0.01, "wheel_radius_m": 0.3, "wheels": 4})
