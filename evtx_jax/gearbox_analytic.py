@@ -301,15 +301,6 @@ def _pw(x, p):
     return jnp.where(pos, jnp.where(pos, x, 1.0) ** p, 0.0)
 
 
-def _interp_uniform(table, xmax, x):
-    """Linear interpolation of ``table`` (n, k) on n uniform nodes in [0, xmax] (clamped)."""
-    n = table.shape[0]
-    f = jnp.clip(x / xmax * (n - 1), 0.0, n - 1.0)
-    i = jnp.clip(jnp.floor(f).astype(jnp.int32), 0, n - 2)
-    w = (f - i)[..., None]
-    return table[i] * (1.0 - w) + table[i + 1] * w
-
-
 def _interp_packed(packed, xmax, x):
     """Linear interpolation on uniform nodes in [0, xmax] from a packed table (n-1, 2k)
     holding the values at nodes i and i+1 side by side: one gather per point."""
