@@ -22,7 +22,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, Bool, Float, Int
+from jaxtyping import Array, Float, Int
 
 from . import dp, shifting
 from .cycles import Cycle
@@ -126,13 +126,19 @@ def _pick(x, gears):
     return jnp.take_along_axis(x, gears[:, None], axis=1)[:, 0]
 
 
+def _along(problem, op, gears):
+    """Motor speed, torque, P_ac and battery power along the chosen gears, shape (n,)."""
+    w = _pick(op.omega_m, gears)
+    t = _pick(op.torque_m, gears)
+    p_ac = _pick(op.p_ac, gears)
+    return w, t, p_ac, problem.motor.battery_power(w, t, p_ac)
+
+
 def _result(problem, state, op, cost, gears, shift_e, total) -> DesignResult:
     motor = problem.motor
     dt = problem.cycle.dt
     feasible = jnp.isfinite(total)
-    w = _pick(op.omega_m, gears)
-    t = _pick(op.torque_m, gears)
-    p_batt = motor.battery_power(w, t)
+    _, _, p_ac, p_batt = _along(problem, op, gears)
     shift_total = jnp.sum(shift_e)
     eta_chain = motor.battery_efficiency * motor.inverter_efficiency
     e_batt = jnp.sum(p_batt) * dt + shift_total / eta_chain
@@ -141,7 +147,7 @@ def _result(problem, state, op, cost, gears, shift_e, total) -> DesignResult:
     inf = jnp.asarray(jnp.inf, total.dtype)
     return DesignResult(
         energy=jnp.where(feasible, total, inf),
-        drive_energy=jnp.where(feasible, jnp.sum(_pick(op.p_ac, gears)) * dt, inf),
+        drive_energy=jnp.where(feasible, jnp.sum(p_ac) * dt, inf),
         shift_energy=shift_total,
         battery_energy=jnp.where(feasible, e_batt, inf),
         mass=state.mass_kg,
@@ -162,13 +168,12 @@ def simulate_design(problem: Problem, teeth) -> tuple[DesignResult, TimeSeries]:
     """One design with its time series along the optimal gear sequence."""
     state, op, cost, gears, shift_e, total = _solve(problem, teeth)
     res = _result(problem, state, op, cost, gears, shift_e, total)
-    w = _pick(op.omega_m, gears)
-    t = _pick(op.torque_m, gears)
+    w, t, p_ac, p_batt = _along(problem, op, gears)
     cyc = problem.cycle
     ts = TimeSeries(time=cyc.time, speed=cyc.v, accel=cyc.a, p_req=op.p_req, gear=gears,
                     omega_m=w, torque_m=t, p_gb_loss=_pick(op.p_gb_loss, gears),
-                    p_inertia=_pick(op.p_inertia, gears), p_ac=_pick(op.p_ac, gears),
-                    p_batt=problem.motor.battery_power(w, t), shift_energy=shift_e, op=op)
+                    p_inertia=_pick(op.p_inertia, gears), p_ac=p_ac, p_batt=p_batt,
+                    shift_energy=shift_e, op=op)
     return res, ts
 
 
@@ -209,7 +214,7 @@ def evaluate_designs(problem: Problem, teeth: np.ndarray, chunk_size: int = 256,
         if m < chunk_size:
             block = np.concatenate([block, np.repeat(block[-1:], chunk_size - m, 0)], 0)
         res = _evaluate_chunk(problem, jnp.asarray(block))
-        res = {k: np.asarray(v)[:m] for k, v in _fields(res).items()}
+        res = {k: np.asarray(v)[:m] for k, v in result_fields(res).items()}
         parts.append(res)
         if on_chunk is not None:
             on_chunk(i, n_chunks, res)
@@ -238,5 +243,5 @@ def time_compile(problem: Problem, teeth: np.ndarray, chunk_size: int) -> tuple[
     return max(0.0, t_first - t_warm), t_warm
 
 
-def _fields(res: DesignResult) -> dict:
+def result_fields(res: DesignResult) -> dict:
     return {f: getattr(res, f) for f in DesignResult.__dataclass_fields__}

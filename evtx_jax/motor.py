@@ -119,21 +119,25 @@ class Motor(eqx.Module):
         """P_ac = P_m + P_loss,m [W] (paper eq. em_effmap, loss form)."""
         return omega * torque + self.loss(omega, torque)
 
-    def dc_power(self, omega, torque):
-        """P_dc at the inverter's DC side [W]: fixed eta_inv (default) or the map."""
-        p_ac = self.electrical_power(omega, torque)
+    def dc_power(self, omega, torque, p_ac=None):
+        """P_dc at the inverter's DC side [W]: fixed eta_inv (default) or the map.
+
+        ``p_ac`` (the motor's electrical power at this point) skips the map lookup when
+        the caller already has it."""
+        if p_ac is None:
+            p_ac = self.electrical_power(omega, torque)
         if self.inverter_model == "map":
             return p_ac + bilinear_uniform(self.loss_inverter, self.speed0, self.dspeed,
                                            self.torque0, self.dtorque, jnp.abs(omega), torque)
         eta = self.inverter_efficiency
         return jnp.where(p_ac >= 0, p_ac / eta, p_ac * eta)
 
-    def battery_power(self, omega, torque):
-        """Chemical power drawn from the battery [W], fixed eta_batt both ways."""
-        p_dc = self.dc_power(omega, torque)
+    def battery_power(self, omega, torque, p_ac=None):
+        """Chemical power drawn from the battery [W], fixed eta_batt both ways
+        (``p_ac`` as in :meth:`dc_power`)."""
+        p_dc = self.dc_power(omega, torque, p_ac)
         eta = self.battery_efficiency
         return jnp.where(p_dc >= 0, p_dc / eta, p_dc * eta)
-
 
 def load_leaf_motor(max_torque_nm=287.0, max_power_kw=80.0, max_speed_rpm=10000.0,
                     map_scaling="linear", inverter_efficiency=0.95,

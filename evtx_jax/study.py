@@ -139,10 +139,6 @@ class _Progress:
             print(file=sys.stderr)
 
 
-def _result_dicts(res: DesignResult) -> dict:
-    return {f: np.asarray(getattr(res, f)) for f in DesignResult.__dataclass_fields__}
-
-
 def _best_block(problem: Problem, teeth: np.ndarray, res: DesignResult) -> dict:
     nt = problem.pinion_teeth
     km = problem.cycle.distance_m / 1000.0
@@ -264,7 +260,7 @@ def run_sweep(cfg, out_dir: str | Path) -> dict:
     t2 = time.perf_counter()
     res = evaluate_designs(problem, designs, chunk_size=chunk, on_chunk=on_chunk, done=done)
     t_eval = time.perf_counter() - t2
-    r = _result_dicts(res)
+    r = {k: np.asarray(v) for k, v in codesign.result_fields(res).items()}
     feasible = np.isfinite(r["energy"])
     if not feasible.any():
         raise ConfigError(f"no design can follow cycle {problem.cycle.name!r} with this "
