@@ -31,8 +31,8 @@ from .motor import Motor
 from .powertrain import OperatingPoints, operating_points, stage_costs
 from .vehicle import Vehicle
 
-__all__ = ["Problem", "DesignResult", "Status", "evaluate_design", "simulate_design",
-           "evaluate_designs", "TimeSeries", "time_compile"]
+__all__ = ["Problem", "DesignResult", "Status", "evaluate_design", "evaluate_batch",
+           "simulate_design", "evaluate_designs", "TimeSeries", "time_compile"]
 
 
 class Status(IntEnum):
@@ -57,6 +57,22 @@ class Problem(eqx.Module):
     @property
     def n_gears(self) -> int:
         return self.gearbox.n_gears
+
+    def __check_init__(self):
+        # a gearbox that tabulates its losses over wheel speed must cover the cycle's
+        lim = getattr(self.gearbox, "table_wheel_speed", None)
+        if lim is None or getattr(self.gearbox, "evaluation", "tables") != "tables":
+            return
+        try:
+            top = float(np.max(np.asarray(self.cycle.v))) / float(self.vehicle.wheel_radius)
+            lim = float(lim)
+        except (TypeError, jax.errors.ConcretizationTypeError):
+            return                                   # traced: checked when built
+        if top > lim * (1.0 + 1e-6):
+            raise ValueError(
+                f"gearbox.table_wheel_speed={lim:.4g} rad/s is below the cycle's top wheel "
+                f"speed {top:.4g} rad/s ({self.cycle.name}); build the gearbox with "
+                "max_wheel_speed >= that (config.build_problem does)")
 
 
 class DesignResult(eqx.Module):
@@ -96,30 +112,68 @@ def _ratios(problem: Problem, teeth, dtype):
     return t[:-1] / problem.pinion_teeth, t[-1] / problem.pinion_teeth
 
 
-def _solve(problem: Problem, teeth):
+def _costs(problem: Problem, teeth):
+    """Everything of one design that does not depend on the gear sequence (vmappable):
+    the gearbox state, the operating points, the stage costs (n, N) and the shift costs
+    (``(up, down)`` (n, N-1) each for neighbouring shifts, else the (n, N, N) tensor)."""
     dtype = problem.cycle.v.dtype
     ratios, fd = _ratios(problem, teeth, dtype)
     state = problem.gearbox.prepare(ratios, fd)
     op = operating_points(problem.vehicle, problem.motor, problem.gearbox, state,
                           problem.cycle, ratios, fd)
     cost = stage_costs(op, problem.cycle.dt)
-    n = cost.shape[0]
-    if problem.n_gears == 1:
-        gears = jnp.zeros((n,), jnp.int32)
-        shift_e = jnp.zeros((n,), dtype)
-        total = jnp.sum(cost[:, 0])
+    shifts = None
+    if problem.n_gears > 1:
+        args = (op.omega_m, op.torque_m, state.inertia_in, state.inertia_out,
+                state.actuation_energy, problem.shift)
+        if problem.max_shift_step == 1:
+            shifts = shifting.neighbour_shift_costs(*args)
+        else:
+            shifts = shifting.shift_cost_matrix(*args, max_step=problem.max_shift_step)
+    return state, op, cost, shifts
+
+
+def _step_shift_energy(problem: Problem, shifts, gears):
+    """Shift energy charged at each step along ``gears`` (n,) [J] (0 where no shift)."""
+    n = gears.shape[0]
+    prev = jnp.concatenate([gears[:1], gears[:-1]])
+    t = jnp.arange(n)
+    if problem.max_shift_step == 1:
+        up, down = shifts
+        m = up.shape[1] - 1
+        e_up = up[t, jnp.clip(prev, 0, m)]
+        e_dn = down[t, jnp.clip(gears, 0, m)]
+        e = jnp.where(gears == prev + 1, e_up, jnp.where(gears == prev - 1, e_dn, 0.0))
     else:
-        sc = shifting.shift_cost_matrix(op.omega_m, op.torque_m, state.inertia_in,
-                                        state.inertia_out, state.actuation_energy,
-                                        problem.shift, max_step=problem.max_shift_step)
-        sol = dp.solve(cost, sc, initial_gear=problem.initial_gear)
-        gears = sol.gears.astype(jnp.int32)
-        total = sol.cost
-        prev = jnp.concatenate([gears[:1], gears[:-1]])
-        step_sc = sc[jnp.arange(n), prev, gears]
-        shift_e = jnp.where(prev != gears, step_sc, 0.0)
-        shift_e = jnp.where(jnp.isfinite(shift_e), shift_e, 0.0)
-    return state, op, cost, gears, shift_e, total
+        e = jnp.where(prev != gears, shifts[t, prev, gears], 0.0)
+    return jnp.where(jnp.isfinite(e), e, 0.0)
+
+
+def _solve_batch(problem: Problem, teeth):
+    """Costs vmapped over the designs ``teeth`` (B, N+1), then the gear DP of the batch.
+
+    With neighbouring shifts only (the paper's u in {-1, 0, +1}) the DP runs once for the
+    whole batch (:func:`evtx_jax.dp.solve_neighbour_batch`, bit-identical to the vmapped
+    generic solver, faster); otherwise :func:`evtx_jax.dp.solve` is vmapped."""
+    state, op, cost, shifts = jax.vmap(partial(_costs, problem))(teeth)
+    b, n = cost.shape[0], cost.shape[1]
+    if problem.n_gears == 1:
+        gears = jnp.zeros((b, n), jnp.int32)
+        shift_e = jnp.zeros((b, n), cost.dtype)
+        total = jnp.sum(cost[:, :, 0], axis=1)
+        return state, op, cost, gears, shift_e, total
+    if problem.max_shift_step == 1:
+        sol = dp.solve_neighbour_batch(cost, *shifts, initial_gear=problem.initial_gear)
+    else:
+        sol = jax.vmap(lambda c, s: dp.solve(c, s, initial_gear=problem.initial_gear))(
+            cost, shifts)
+    gears = sol.gears.astype(jnp.int32)
+    shift_e = jax.vmap(partial(_step_shift_energy, problem))(shifts, gears)
+    return state, op, cost, gears, shift_e, sol.cost
+
+
+def _first(tree):
+    return jax.tree_util.tree_map(lambda x: x[0], tree)
 
 
 def _pick(x, gears):
@@ -159,14 +213,22 @@ def _result(problem, state, op, cost, gears, shift_e, total) -> DesignResult:
 
 
 def evaluate_design(problem: Problem, teeth: Int[Array, " N1"]) -> DesignResult:
-    """Optimal E_ac of one design ``teeth = [k_1..k_N, k_fd]`` (pure; vmap it)."""
-    return _result(problem, *_solve(problem, teeth))
+    """Optimal E_ac of one design ``teeth = [k_1..k_N, k_fd]`` (pure; vmap it, or use
+    :func:`evaluate_batch` for a batch)."""
+    return _first(evaluate_batch(problem, jnp.asarray(teeth)[None]))
+
+
+def evaluate_batch(problem: Problem, teeth: Int[Array, "B N1"]) -> DesignResult:
+    """:func:`evaluate_design` of every row of ``teeth`` (B, N+1), results batched (pure)."""
+    out = _solve_batch(problem, teeth)
+    return jax.vmap(partial(_result, problem))(*out)
 
 
 @eqx.filter_jit
 def simulate_design(problem: Problem, teeth) -> tuple[DesignResult, TimeSeries]:
     """One design with its time series along the optimal gear sequence."""
-    state, op, cost, gears, shift_e, total = _solve(problem, teeth)
+    state, op, cost, gears, shift_e, total = _first(
+        _solve_batch(problem, jnp.asarray(teeth)[None]))
     res = _result(problem, state, op, cost, gears, shift_e, total)
     w, t, p_ac, p_batt = _along(problem, op, gears)
     cyc = problem.cycle
@@ -179,7 +241,7 @@ def simulate_design(problem: Problem, teeth) -> tuple[DesignResult, TimeSeries]:
 
 @eqx.filter_jit
 def _evaluate_chunk(problem: Problem, teeth: Int[Array, "c N1"]) -> DesignResult:
-    return jax.vmap(partial(evaluate_design, problem))(teeth)
+    return evaluate_batch(problem, teeth)
 
 
 def evaluate_designs(problem: Problem, teeth: np.ndarray, chunk_size: int = 256,

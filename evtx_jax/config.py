@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from .codesign import Problem
@@ -93,7 +94,10 @@ def transmission_settings(tcfg: dict) -> dict:
     return t
 
 
-def build_gearbox(gcfg: dict, n_gears: int, motor: Motor, pinion_teeth: int) -> AbstractGearbox:
+def build_gearbox(gcfg: dict, n_gears: int, motor: Motor, pinion_teeth: int,
+                  max_wheel_speed: float | None = None) -> AbstractGearbox:
+    """The gearbox model of a ``gearbox`` block. ``max_wheel_speed`` [rad/s]: the top wheel
+    speed the analytic model's tables must cover (the cycle's; its default otherwise)."""
     g = dict(gcfg)
     model = g.pop("model", "fixed_efficiency")
     if model == "fixed_efficiency":
@@ -105,13 +109,15 @@ def build_gearbox(gcfg: dict, n_gears: int, motor: Motor, pinion_teeth: int) -> 
         except ValueError as e:
             raise ConfigError(str(e)) from None
     if model == "analytic":
-        from .gearbox_analytic import build_analytic_gearbox
+        from .gearbox_analytic import DEFAULT_TABLE_WHEEL_SPEED, build_analytic_gearbox
 
         try:
             return build_analytic_gearbox(g, n_gears=n_gears,
                                           max_motor_torque=float(motor.max_torque),
                                           pinion_teeth=pinion_teeth,
-                                          max_input_speed=float(motor.max_speed))
+                                          max_input_speed=float(motor.max_speed),
+                                          max_wheel_speed=float(max_wheel_speed or
+                                                                DEFAULT_TABLE_WHEEL_SPEED))
         except (TypeError, ValueError) as e:
             raise ConfigError(f"gearbox: {e}") from None
     raise ConfigError(f"gearbox.model={model!r}: choose fixed_efficiency or analytic")
@@ -142,7 +148,10 @@ def build_problem(cfg: Any) -> tuple[Problem, dict]:
     if not cyc.get("name"):
         raise ConfigError("cycle.name is required (a packaged cycle or a CSV path)")
     cycle = load_cycle(str(cyc["name"]), scheme=str(cyc.get("scheme", "euler_forward")))
-    gearbox = build_gearbox(c.get("gearbox") or {}, n_gears, motor, int(t.get("pinion_teeth", 17)))
+    # the analytic tables cover the cycle's top wheel speed (+2 %, at least 1 rad/s)
+    w_top = max(1.0, 1.02 * float(np.max(np.asarray(cycle.v))) / float(vehicle.wheel_radius))
+    gearbox = build_gearbox(c.get("gearbox") or {}, n_gears, motor, int(t.get("pinion_teeth", 17)),
+                            max_wheel_speed=w_top)
     shift = build_shift(c.get("shift")) if n_gears > 1 else None
     ig = t.get("initial_gear", 0)
     if ig is not None and not 0 <= int(ig) < n_gears:

@@ -69,6 +69,7 @@ __all__ = [
     "neighbour_shift_cost",
     "solve",
     "solve_associative",
+    "solve_neighbour_batch",
     "solve_numpy",
     "brute_force",
     "trajectory_cost",
@@ -191,14 +192,14 @@ def _policy_dtype(n: int):
     return jnp.int8 if n <= 127 else jnp.int32
 
 
-def _forward(policy: Array, g0: Array) -> Array:
+def _forward(policy: Array, g0: Array, unroll: int = 1) -> Array:
     """x_0 = g0, x_{t+1} = policy[t, x_t]; policy (T-1, N)."""
 
     def step(x, pol_t):
         x_next = pol_t[x].astype(jnp.int32)
         return x_next, x_next
 
-    _, rest = jax.lax.scan(step, g0, policy)
+    _, rest = jax.lax.scan(step, g0, policy, unroll=unroll)
     return jnp.concatenate([g0[None], rest])
 
 
@@ -241,7 +242,9 @@ def solve(
             ``shift_cost[0]`` is ignored.
         initial_gear: gear at t = 0 (0-based; may be a traced int) or ``None`` = free.
         return_value: also return the cost-to-go V (T, N) in ``DPSolution.value``.
-        unroll: ``lax.scan`` unroll factor (performance knob only).
+        unroll: ``lax.scan`` unroll factor of both scans (performance knob only; on the
+            development CPU 8 was 2x faster than 1 for the DP alone but not inside the
+            sweep, so the default stays 1).
         normalize: carry V_t - min_i V_t (and the offset separately) instead of V_t, so
             the comparisons resolve differences far below ulp(total cycle energy). Exact
             arithmetic unchanged; ``None`` (default) = on for dtypes narrower than float64
@@ -299,8 +302,99 @@ def solve(
     else:
         policy, value = out, None
     cost, g0 = _initial(v0, initial_gear)
-    gears = _forward(policy, g0)
+    gears = _forward(policy, g0, unroll)
     return _finish(cost + off0 if normalize else cost, gears, value)
+
+
+@eqx.filter_jit
+def solve_neighbour_batch(
+    stage_cost: Float[ArrayLike, "B T N"],
+    up: Float[ArrayLike, "B T Nm1"],
+    down: Float[ArrayLike, "B T Nm1"],
+    initial_gear: Optional[int] = 0,
+    *,
+    normalize: Optional[bool] = None,
+) -> DPSolution:
+    """:func:`solve` for a batch of designs when only neighbouring shifts are allowed.
+
+    The same problem, recursion, tie rule and normalisation as
+    ``jax.vmap(solve)(stage_cost, neighbour_shift_cost(up, down))``, with bit-identical
+    results, but written for the batch: the scans run over time with the design axis
+    last and contiguous, ``(N, B)`` per step, and each state looks at its two neighbours
+    only (stay, down, up) instead of a full (N, N) minimum. On a 2-core CPU this is
+    several times faster than the vmapped generic solver, whose per-step work on
+    ``(B, N, N)`` blocks does not vectorise (measured in benchmarks/).
+
+    Args:
+        stage_cost: (B, T, N) [J], +inf = gear infeasible at that step.
+        up: ``up[b, t, i]`` cost of the upshift i -> i+1 into step t, (B, T, N-1).
+        down: ``down[b, t, i]`` cost of the downshift i+1 -> i into step t, (B, T, N-1).
+        initial_gear: static 0-based gear at t = 0, or ``None`` (free: lowest minimiser).
+
+    Returns:
+        :class:`DPSolution` with a leading batch axis (``value`` is not returned).
+    """
+    stage = jnp.asarray(stage_cost)
+    up = jnp.asarray(up)
+    down = jnp.asarray(down)
+    dtype = jnp.result_type(stage, up, down, float)
+    inf = jnp.asarray(jnp.inf, dtype)
+    clean = lambda x: jnp.where(jnp.isnan(x), inf, x.astype(dtype))  # noqa: E731
+    stage, up, down = clean(stage), clean(up), clean(down)
+    n_b, n_t, n = stage.shape
+    if up.shape != (n_b, n_t, n - 1) or down.shape != (n_b, n_t, n - 1):
+        raise ValueError(f"up and down must be {(n_b, n_t, n - 1)}, got {up.shape}, {down.shape}")
+    if normalize is None:
+        normalize = jnp.dtype(dtype).itemsize < 8
+    # time-major, design axis last: (T, N, B)
+    st, upt, dnt = (jnp.transpose(x, (1, 2, 0)) for x in (stage, up, down))
+    idx = jnp.arange(n, dtype=jnp.int32)[:, None]
+    inf_row = jnp.full((1, n_b), jnp.inf, dtype)
+    pdt = _policy_dtype(n)
+
+    def split(v):
+        mn = jnp.min(v, axis=0)
+        mn = jnp.where(jnp.isfinite(mn), mn, jnp.zeros((), dtype))
+        return v - mn, mn
+
+    def back(carry, xs):
+        v_next, off = carry
+        stage_t, up_t1, dn_t1 = xs
+        go_up = jnp.concatenate([up_t1 + v_next[1:], inf_row], axis=0)      # i -> i+1
+        go_dn = jnp.concatenate([inf_row, dn_t1 + v_next[:-1]], axis=0)     # i -> i-1
+        m = jnp.minimum(v_next, jnp.minimum(go_dn, go_up))
+        choice = jnp.where(v_next == m, idx, jnp.where(go_dn == m, idx - 1, idx + 1))
+        v = stage_t + m
+        if normalize:
+            v, mn = split(v)
+            off = off + mn
+        return (v, off), choice.astype(pdt)
+
+    v_last = st[-1]
+    if normalize:
+        vn_last, off_last = split(v_last)
+    else:
+        vn_last, off_last = v_last, jnp.zeros((n_b,), dtype)
+    (v0, off0), policy = jax.lax.scan(back, (vn_last, off_last), (st[:-1], upt[1:], dnt[1:]),
+                                      reverse=True)                    # policy (T-1, N, B)
+    if initial_gear is None:
+        g0 = jnp.argmin(v0, axis=0).astype(jnp.int32)
+    else:
+        g0 = jnp.full((n_b,), int(initial_gear), jnp.int32)
+    cost = jnp.take_along_axis(v0, g0[None], axis=0)[0]
+    if normalize:
+        cost = cost + off0
+
+    def fwd(x, pol_t):
+        x_next = jnp.take_along_axis(pol_t, x[None], axis=0)[0].astype(jnp.int32)
+        return x_next, x_next
+
+    _, rest = jax.lax.scan(fwd, g0, policy)                            # (T-1, B)
+    gears = jnp.concatenate([g0[None], rest], axis=0).T                  # (B, T)
+    feasible = jnp.isfinite(cost)
+    gears = jnp.where(feasible[:, None], gears, gears[:, :1])
+    n_shifts = jnp.sum(gears[:, 1:] != gears[:, :-1], axis=1).astype(jnp.int32)
+    return DPSolution(cost=cost, gears=gears, n_shifts=n_shifts, feasible=feasible)
 
 
 def _minplus(a: Array, b: Array) -> Array:

@@ -7,14 +7,18 @@ fields) with two pure methods, both written for **one design** (vmap them over d
     Everything that depends on the design but not on the operating point: the sized
     parts, the mass, the inertias, and whatever tables the model wants to precompute.
 
-``loss(state, gear, omega_in, torque_load) -> P_loss``
+``loss(state, gear, omega_in, torque_load, omega_wheel=None) -> P_loss``
     The gearbox power loss [W] (>= 0) with gear ``gear`` (0-based, 0 = first gear)
     engaged, the input (motor) shaft at ``omega_in`` [rad/s], and ``torque_load`` [N m]
     the torque the wheels ask for, referred to the input shaft through the ideal ratio
     (``P_load / omega_in``; negative when braking). The motor then supplies
     ``P_m = torque_load * omega_in + P_loss``. Solving for the real input torque of a
     forward-facing loss model (the losses depend on the torque they add) is the model's
-    own business, done inside ``loss``.
+    own business, done inside ``loss``. ``omega_wheel`` (optional) is the wheel speed
+    [rad/s] of the same points (``omega_in = G_gear omega_wheel``): along a drive cycle it
+    is the same for every design of a sweep, so a model may index its precomputed tables
+    by it and the lookup is shared by the whole vmapped batch instead of being a gather
+    per design (on a CPU that gather was 80 % of the sweep). Models may ignore it.
 
 The sweep, the DP and the reference only ever use these two methods and the fields of
 :class:`GearboxState`, so any model (fixed efficiency, analytic, a measured loss map)
@@ -74,6 +78,7 @@ class AbstractGearbox(eqx.Module):
         gear: Int[Array, ""],
         omega_in: Float[Array, "*shape"],
         torque_load: Float[Array, "*shape"],
+        omega_wheel: Float[Array, "*shape"] | None = None,
     ) -> Float[Array, "*shape"]:
         raise NotImplementedError
 
@@ -129,7 +134,7 @@ class FixedEfficiencyGearbox(AbstractGearbox):
             actuation_energy=self.actuation,
         )
 
-    def loss(self, state, gear, omega_in, torque_load):
+    def loss(self, state, gear, omega_in, torque_load, omega_wheel=None):
         p_load = omega_in * torque_load
         eta = self.efficiency
         return jnp.where(p_load >= 0, p_load * (1.0 / eta - 1.0), -p_load * (1.0 - eta))

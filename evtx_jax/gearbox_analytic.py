@@ -29,16 +29,28 @@ Evaluation (``evaluation``):
   rolling C |T|^0.0126 omega^1.658, bearings k_r(omega) F^0.54 + k_s(omega) F^(5/3) +
   drag(omega), F proportional to |T|; churning, windage and drag depend on omega only.
   ``prepare`` tabulates per design and gear the speed functions (spin power, bearing
-  rolling and sliding coefficients) on ``n_speed_nodes`` uniform nodes in [0, omega_max]
-  (linear interpolation, one gather per point from a packed table), and fits log G of
-  each pair's mesh sliding as a degree-8 polynomial in log T on ``n_torque_nodes`` nodes
-  (no gather: on a CPU a gather costs about ten transcendental calls). The rest is
+  rolling and sliding coefficients) on ``n_speed_nodes`` uniform nodes of the *wheel*
+  speed in [0, ``table_wheel_speed``] (input speed G_e omega_wheel; linear interpolation).
+  Along a cycle the wheel speed is the same for every design, so the interpolation is
+  one design-independent sparse matrix W (n_points x n_nodes, two non-zeros a row) and
+  the lookup for a whole vmapped batch is the matrix product W @ table, which a CPU runs
+  at matmul speed (measured: 5x faster than a gather per design and point, which was
+  80 % of the sweep). Called with the input speed only,
+  ``loss`` divides by G_e and, beyond the tabulated wheel speed, evaluates the direct
+  model (efficiency maps up to omega_max). Speed powers omega^p of the mesh terms are
+  G_e^p omega_wheel^p, the transcendental on the shared factor. It also fits, per gear
+  e, log G_e of the sliding of the engaged pair and the final drive together
+  (G_e(T) = G_pair(T) + G_fd(T gamma_e) gamma_e^-b6, the final drive turning at
+  omega / gamma_e) as a degree-8 polynomial in log T on ``n_torque_nodes`` nodes (no
+  gather), and folds their rolling into one R_e |T|^0.0126 omega^1.658. The rest is
   closed form.
 * ``"direct"``: every component model evaluated at the operating point (float64
   reference for the tables; slow).
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import equinox as eqx
 import jax
@@ -56,25 +68,28 @@ from .layout import GearboxLayout, LayoutParams, design_gearbox
 from .oil import OIL_PRESETS, Fluid, Oil, air_state, oil_state
 from .synchronizer import SynchronizerParams, synchronizer_loss
 
-__all__ = ["AnalyticGearbox", "AnalyticTables", "build_analytic_gearbox", "IMMERSION_RULES"]
+__all__ = ["AnalyticGearbox", "AnalyticTables", "build_analytic_gearbox", "IMMERSION_RULES",
+           "DEFAULT_TABLE_WHEEL_SPEED"]
 
 IMMERSION_RULES = ("final_drive", "all_gears", "none")
 _BEARING_EXP_ROLL = 0.54
 _BEARING_EXP_SLIDE = 5.0 / 3.0
 _FIT_DEGREE = 8            # log G(log T) polynomial degree (max rel. error ~3e-5, measured)
 _FIT_TORQUE_SPAN = 1e-3    # fit range T_lo = 1e-3 T_ref .. T_ref
+DEFAULT_TABLE_WHEEL_SPEED = 150.0   # [rad/s] ~160 km/h at r_w = 0.3 m
 
 
 class AnalyticTables(eqx.Module):
     """Per-design precomputation of the analytic model (see module docstring)."""
 
     layout: GearboxLayout
-    speed_nodes_max: Float[Array, ""]
-    speed_table: Float[Array, "N ns1 6"]     # [P_spin, K_roll, K_slide] at nodes i and i+1
-    log_t_lo: Float[Array, " P"]             # fit range of log(pinion torque) of each pair
-    log_t_hi: Float[Array, " P"]
-    g_coef: Float[Array, "P D1"]             # log G of each pair: polynomial in scaled log T
-    roll_coef: Float[Array, " P"]            # rolling C of each pair
+    wheel_speed_max: Float[Array, ""]        # last node of the wheel-speed axis [rad/s]
+    total_ratio: Float[Array, " N"]          # G_e = gamma_e gamma_fd
+    speed_table: Float[Array, "N ns 3"]      # [P_spin, K_roll, K_slide] at the nodes
+    log_t_lo: Float[Array, " N"]             # fit range of log(input torque), per gear
+    log_t_hi: Float[Array, " N"]
+    g_coef: Float[Array, "N D1"]             # log G_e (engaged pair + final drive, sliding)
+    roll_coef: Float[Array, " N"]            # R_e (engaged pair + final drive, rolling)
 
 
 class AnalyticGearbox(AbstractGearbox):
@@ -95,6 +110,8 @@ class AnalyticGearbox(AbstractGearbox):
             (every gear and pinion), ``"none"`` (windage only).
         evaluation: ``"tables"`` or ``"direct"`` (static).
         backward_iterations: fixed-point steps for the mesh torque (static).
+        table_wheel_speed: wheel speed [rad/s] of the last speed node of the tables
+            (``config.build_problem`` sets it to the cycle's top wheel speed + 2 %).
         n_speed_nodes, n_torque_nodes: table sizes (static).
     """
 
@@ -107,6 +124,7 @@ class AnalyticGearbox(AbstractGearbox):
     oil_level: Float[Array, ""]
     max_motor_torque: Float[Array, ""]
     max_input_speed: Float[Array, ""]
+    table_wheel_speed: Float[Array, ""]
     immersion: str = eqx.field(static=True, default="final_drive")
     evaluation: str = eqx.field(static=True, default="tables")
     backward_iterations: int = eqx.field(static=True, default=1)
@@ -189,24 +207,13 @@ class AnalyticGearbox(AbstractGearbox):
               + mesh_rolling_coefficient(pf, oil_f, self.mesh) * _pw(t * ge, a_t) * _pw(w_fd, a_w))
         return p
 
-    def _mesh_tables(self, tab: AnalyticTables, e, log_w, torque, log_t):
-        """Mesh sliding + rolling of the engaged pair and the final drive (tables).
-
-        Speed powers are shared through log(omega); (omega/g)^p = omega^p g^-p."""
-        lay = tab.layout
-        n = self.n_gears
-        t = jnp.abs(torque)
-        ge = lay.ratios[e]
+    def _mesh_tables(self, tab: AnalyticTables, e, speed_pow, log_t):
+        """Mesh sliding + rolling of the engaged pair and the final drive (tables):
+        G_e(T) omega^ex + R_e T^a_t omega^a_w, both pairs folded into G_e and R_e."""
         ex = sliding_speed_exponent(self.mesh)
         a_t, a_w = rolling_exponents(self.mesh)
-        g_e = _sliding_fit(tab, e, log_t)
-        g_f = _sliding_fit(tab, n, log_t + jnp.log(ge))
-        w_ex = jnp.exp(ex * log_w)
-        w_aw = jnp.exp(a_w * log_w)
-        t_at = jnp.exp(a_t * log_t)
-        p = (g_e + g_f * ge ** (-ex)) * w_ex
-        p += (tab.roll_coef[e] + tab.roll_coef[n] * ge ** (a_t - a_w)) * t_at * w_aw
-        return p
+        return (_sliding_fit(tab, e, log_t) * speed_pow(ex)
+                + tab.roll_coef[e] * jnp.exp(a_t * log_t) * speed_pow(a_w))
 
     # ---------------------------------------------------------------- interface
     def prepare(self, ratios, final_drive) -> GearboxState:
@@ -221,45 +228,74 @@ class AnalyticGearbox(AbstractGearbox):
     def _tables(self, lay: GearboxLayout) -> AnalyticTables:
         oil_f, _ = self._fluids()
         n = self.n_gears
-        wmax = self.max_input_speed * 1.05
+        wmax = self.table_wheel_speed
         nodes = jnp.linspace(0.0, 1.0, self.n_speed_nodes) * wmax
+        g_total = lay.ratios * lay.final_drive
         rows = []
         for e in range(n):
-            spin, kr, ks = self._spin_and_bearing(lay, e, nodes)
+            spin, kr, ks = self._spin_and_bearing(lay, e, g_total[e] * nodes)
             rows.append(jnp.stack([spin, kr, ks], axis=-1))
         speed_table = jnp.stack(rows)                          # (N, ns, 3)
         pairs = self._pairs(lay)
-        tmax = self.max_motor_torque * 1.5
-        torque_ref = jnp.concatenate([jnp.full((n,), 1.0) * tmax,
-                                      (tmax * jnp.max(lay.ratios))[None]])
-        log_hi = jnp.log(torque_ref)
-        log_lo = log_hi + jnp.log(_FIT_TORQUE_SPAN)
+        sel = lambda j: jax.tree_util.tree_map(lambda a: a[j], pairs)  # noqa: E731
+        ex = sliding_speed_exponent(self.mesh)
+        a_t, a_w = rolling_exponents(self.mesh)
+        ge = lay.ratios                                        # (N,)
         z = np.linspace(-1.0, 1.0, self.n_torque_nodes)
-        x = 0.5 * (log_lo + log_hi)[:, None] + 0.5 * (log_hi - log_lo)[:, None] * z[None, :]
-        g = jax.vmap(lambda p, tn: mesh_sliding_torque_factor(p, oil_f, self.mesh, tn))(
-            pairs, jnp.exp(x))
-        pinv = np.linalg.pinv(np.vander(z, _FIT_DEGREE + 1, increasing=True))   # (D+1, nt)
-        coef = jnp.log(jnp.maximum(g, 1e-30)) @ jnp.asarray(pinv.T, g.dtype)    # (P, D+1)
-        roll = jax.vmap(lambda p: mesh_rolling_coefficient(p, oil_f, self.mesh))(pairs)
-        packed = jnp.concatenate([speed_table[:, :-1], speed_table[:, 1:]], axis=-1)
-        return AnalyticTables(layout=lay, speed_nodes_max=wmax, speed_table=packed,
+        pinv = jnp.asarray(np.linalg.pinv(np.vander(z, _FIT_DEGREE + 1, increasing=True)).T,
+                           ge.dtype)                           # (nt, D+1)
+
+        def fit(values):                                       # log values -> poly coef
+            return jnp.log(jnp.maximum(values, 1e-30)) @ pinv
+
+        def nodes(log_lo, log_hi):
+            return 0.5 * (log_lo + log_hi)[:, None] + 0.5 * (log_hi - log_lo)[:, None] * z
+
+        g_of = lambda p, t: mesh_sliding_torque_factor(p, oil_f, self.mesh, t)  # noqa: E731
+        # the final drive alone first (its torque T gamma_e spans every gear's) ...
+        fd_hi = jnp.log(self.max_motor_torque * 1.5 * jnp.max(ge))
+        fd_lo = fd_hi + jnp.log(_FIT_TORQUE_SPAN)
+        fd_coef = fit(g_of(sel(n), jnp.exp(nodes(fd_lo[None], fd_hi[None])[0])))
+        # ... then per gear e: G_e(T) = G_pair(T) + G_fd(T gamma_e) gamma_e^-ex, fitted
+        log_hi = jnp.full((n,), 1.0) * jnp.log(self.max_motor_torque * 1.5)
+        log_lo = log_hi + jnp.log(_FIT_TORQUE_SPAN)
+        x = nodes(log_lo, log_hi)                              # log pinion torque (N, nt)
+        g_pair = jax.vmap(g_of)(sel(slice(0, n)), jnp.exp(x))
+        g_fd = _fit_eval(fd_lo, fd_hi, fd_coef, x + jnp.log(ge)[:, None])
+        coef = fit(g_pair + g_fd * (ge ** (-ex))[:, None])     # (N, D+1)
+        c_roll = jax.vmap(lambda p: mesh_rolling_coefficient(p, oil_f, self.mesh))(pairs)
+        roll = c_roll[:n] + c_roll[n] * ge ** (a_t - a_w)    # (N,)
+        return AnalyticTables(layout=lay, wheel_speed_max=wmax, total_ratio=g_total,
+                              speed_table=speed_table,
                               log_t_lo=log_lo, log_t_hi=log_hi, g_coef=coef, roll_coef=roll)
 
-    def _loss_at(self, state, e, omega, torque_load):
+    def _loss_at(self, state, e, omega, torque_load, omega_wheel=None):
         extras = state.extras
         moving = omega > 1e-9
         safe_w = jnp.where(moving, omega, 1.0)
+        beyond = None
         if self.evaluation == "tables":
             tab = extras
-            row = _interp_packed(tab.speed_table[e], tab.speed_nodes_max, omega)   # (..., 3)
+            g_e = tab.total_ratio[e]
+            if omega_wheel is None:     # input speed only: per-design index (maps, tests)
+                w_wheel = omega / g_e
+                beyond = w_wheel > tab.wheel_speed_max * (1.0 + 1e-6)
+                log_w = jnp.log(safe_w)
+                speed_pow = lambda p: jnp.exp(p * log_w)  # noqa: E731
+            else:                       # along a cycle: index and omega_wheel^p shared
+                w_wheel = jnp.asarray(omega_wheel)
+                log_ww = jnp.log(jnp.where(w_wheel > 0, w_wheel, 1.0))
+                log_g = jnp.log(g_e)
+                speed_pow = lambda p: jnp.exp(p * log_g) * jnp.exp(p * log_ww)  # noqa: E731
+            row = _interp_nodes(tab.speed_table[e], tab.wheel_speed_max, w_wheel,
+                                shared=omega_wheel is not None)               # (..., 3)
             spin, kr, ks = row[..., 0], row[..., 1], row[..., 2]
-            log_w = jnp.log(safe_w)
 
             def load_part(t):
                 ta = jnp.abs(t)
                 pos = ta > 0
                 log_t = jnp.log(jnp.where(pos, ta, 1.0))
-                lp = (self._mesh_tables(tab, e, log_w, ta, log_t)
+                lp = (self._mesh_tables(tab, e, speed_pow, log_t)
                       + kr * jnp.exp(_BEARING_EXP_ROLL * log_t)
                       + ks * jnp.exp(_BEARING_EXP_SLIDE * log_t))
                 return jnp.where(pos, lp, 0.0)
@@ -277,15 +313,23 @@ class AnalyticGearbox(AbstractGearbox):
         for _ in range(self.backward_iterations):
             t = torque_load + jnp.where(moving, loss / safe_w, 0.0)
             loss = spin + load_part(t)
-        return jnp.where(moving, jnp.maximum(loss, 0.0), 0.0)
+        loss = jnp.where(moving, jnp.maximum(loss, 0.0), 0.0)
+        if beyond is not None:          # beyond the tabulated speeds: the direct model
+            direct = dataclasses.replace(self, evaluation="direct")
+            exact = direct._loss_at(GearboxState(state.mass_kg, state.inertia_wheel,
+                                                 state.inertia_in, state.inertia_out,
+                                                 state.actuation_energy, tab.layout),
+                                    e, omega, torque_load)
+            loss = jnp.where(beyond, exact, loss)
+        return loss
 
-    def loss(self, state, gear, omega_in, torque_load):
+    def loss(self, state, gear, omega_in, torque_load, omega_wheel=None):
         omega_in = jnp.asarray(omega_in)
         torque_load = jnp.asarray(torque_load)
         if self.n_gears == 1:
-            return self._loss_at(state, 0, omega_in, torque_load)
+            return self._loss_at(state, 0, omega_in, torque_load, omega_wheel)
         if isinstance(gear, int):
-            return self._loss_at(state, gear, omega_in, torque_load)
+            return self._loss_at(state, gear, omega_in, torque_load, omega_wheel)
         branches = [lambda s, w, t, e=e: self._loss_at(s, e, w, t) for e in range(self.n_gears)]
         return jax.lax.switch(jnp.clip(gear, 0, self.n_gears - 1), branches, state, omega_in,
                               torque_load)
@@ -301,26 +345,36 @@ def _pw(x, p):
     return jnp.where(pos, jnp.where(pos, x, 1.0) ** p, 0.0)
 
 
-def _interp_packed(packed, xmax, x):
-    """Linear interpolation on uniform nodes in [0, xmax] from a packed table (n-1, 2k)
-    holding the values at nodes i and i+1 side by side: one gather per point."""
-    n = packed.shape[0] + 1
-    k = packed.shape[-1] // 2
+def _interp_nodes(table, xmax, x, shared):
+    """Linear interpolation of ``table`` (n, k) on uniform nodes in [0, xmax] at x (...),
+    clamped to the nodes; returns (..., k).
+
+    ``shared=True`` (x the same for a whole vmapped batch, ``table`` batched): as the
+    product of the interpolation matrix W(x) (..., n) with the table, so that a batch is
+    one matmul with a design-independent W. Otherwise two gathers per point."""
+    n = table.shape[0]
     f = jnp.clip(x / xmax * (n - 1), 0.0, n - 1.0)
     i = jnp.clip(jnp.floor(f).astype(jnp.int32), 0, n - 2)
-    w = (f - i)[..., None]
-    row = packed[i]
-    return row[..., :k] * (1.0 - w) + row[..., k:] * w
+    w = f - i
+    if shared:
+        wm = (jax.nn.one_hot(i, n, dtype=table.dtype) * (1.0 - w)[..., None]
+              + jax.nn.one_hot(i + 1, n, dtype=table.dtype) * w[..., None])
+        return jnp.einsum("...n,nk->...k", wm, table, precision=jax.lax.Precision.HIGHEST)
+    return table[i] * (1.0 - w)[..., None] + table[i + 1] * w[..., None]
 
 
 def _sliding_fit(tab: AnalyticTables, j: int, log_t):
-    """G_j(T) = exp(poly(z)), z the scaled log T on [log T_lo, log T_hi] (least squares on
-    the tabulated nodes). Below T_lo, G ~ T^1.5 (the Hertzian small-load limit of
-    mu W |u_s|); above T_hi the polynomial is continued to z = 1.2."""
-    lo, hi = tab.log_t_lo[j], tab.log_t_hi[j]
+    """G_j(T) of gear j's tables (see :func:`_fit_eval`)."""
+    return _fit_eval(tab.log_t_lo[j], tab.log_t_hi[j], tab.g_coef[j], log_t)
+
+
+def _fit_eval(lo, hi, c, log_t):
+    """G(T) = exp(poly(z)), z the scaled log T on [lo, hi] = [log T_lo, log T_hi], ``c``
+    the (D+1,) coefficients (least squares on the tabulated nodes). Below T_lo,
+    G ~ T^1.5 (the Hertzian small-load limit of mu W |u_s|); above T_hi the polynomial is
+    continued to z = 1.2."""
     z = (jnp.maximum(log_t, lo) - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
     z = jnp.minimum(z, 1.2)
-    c = tab.g_coef[j]
     acc = jnp.zeros_like(z) + c[-1]
     for k in range(c.shape[0] - 2, -1, -1):
         acc = acc * z + c[k]
@@ -328,8 +382,14 @@ def _sliding_fit(tab: AnalyticTables, j: int, log_t):
 
 
 def build_analytic_gearbox(cfg: dict, *, n_gears: int, max_motor_torque: float,
-                           pinion_teeth: int, max_input_speed: float = 1047.2) -> AnalyticGearbox:
-    """The analytic gearbox of a ``conf/gearbox/analytic.yaml`` block (plain dict)."""
+                           pinion_teeth: int, max_input_speed: float = 1047.2,
+                           max_wheel_speed: float = DEFAULT_TABLE_WHEEL_SPEED) -> AnalyticGearbox:
+    """The analytic gearbox of a ``conf/gearbox/analytic.yaml`` block (plain dict).
+
+    ``max_wheel_speed`` [rad/s]: the top wheel speed the tables must cover (the cycle's;
+    default about 160 km/h at a 0.3 m wheel)."""
+    if not float(max_wheel_speed) > 0.0:
+        raise ValueError(f"max_wheel_speed must be > 0 rad/s, got {max_wheel_speed}")
     c = dict(cfg)
     oil_cfg = c.get("oil", "ev_fluid_id3")
     if isinstance(oil_cfg, str):
@@ -362,6 +422,7 @@ def build_analytic_gearbox(cfg: dict, *, n_gears: int, max_motor_torque: float,
         oil_level=jnp.asarray(float(c.get("oil_level_m", 0.025))),
         max_motor_torque=jnp.asarray(float(max_motor_torque)),
         max_input_speed=jnp.asarray(float(max_input_speed)),
+        table_wheel_speed=jnp.asarray(float(max_wheel_speed)),
         immersion=str(c.get("immersion", "final_drive")),
         evaluation=str(c.get("evaluation", "tables")),
         backward_iterations=int(c.get("backward_iterations", 1)),

@@ -35,15 +35,9 @@ from jaxtyping import Array, Float
 
 from .units import RPM_TO_RADS
 
-__all__ = ["Motor", "load_leaf_motor", "bilinear_uniform", "bilinear_packed", "pack_corners"]
+__all__ = ["Motor", "load_leaf_motor", "bilinear_uniform"]
 
 _MAP_TORQUE_MAX_NM = 280.0
-
-
-def pack_corners(table):
-    """(nx, ny) -> (nx-1, ny-1, 4): the four corners of every cell side by side, so that
-    a bilinear lookup is one gather (gathers dominate the cost on a CPU)."""
-    return jnp.stack([table[:-1, :-1], table[1:, :-1], table[:-1, 1:], table[1:, 1:]], axis=-1)
 
 
 def _cells(nx, ny, x0, dx, y0, dy, x, y):
@@ -55,24 +49,19 @@ def _cells(nx, ny, x0, dx, y0, dy, x, y):
     return ix, iy, fx - ix, fy - iy
 
 
-def bilinear_packed(packed, x0, dx, y0, dy, x, y):
-    """:func:`bilinear_uniform` on a table packed by :func:`pack_corners` (same values)."""
-    ix, iy, tx, ty = _cells(packed.shape[0] + 1, packed.shape[1] + 1, x0, dx, y0, dy, x, y)
-    q = packed[ix, iy]
-    return (q[..., 0] * (1 - tx) * (1 - ty) + q[..., 1] * tx * (1 - ty)
-            + q[..., 2] * (1 - tx) * ty + q[..., 3] * tx * ty)
-
-
 def bilinear_uniform(table, x0, dx, y0, dy, x, y):
     """Bilinear interpolation on a uniform grid ``table[i, j]`` at (x0 + i dx, y0 + j dy).
 
     Exact at the nodes, continuous; arguments outside the grid are clamped to its edge.
     """
-    ix, iy, tx, ty = _cells(*table.shape, x0, dx, y0, dy, x, y)
-    q00 = table[ix, iy]
-    q10 = table[ix + 1, iy]
-    q01 = table[ix, iy + 1]
-    q11 = table[ix + 1, iy + 1]
+    nx, ny = table.shape
+    ix, iy, tx, ty = _cells(nx, ny, x0, dx, y0, dy, x, y)
+    # four scalar gathers from the flat table (indices are clamped in range): on a CPU
+    # XLA vectorises these, ~4x faster than one gather of a packed 4-corner row (measured)
+    flat = table.reshape(-1)
+    k = ix * ny + iy
+    get = lambda j: flat.at[j].get(mode="promise_in_bounds")  # noqa: E731
+    q00, q10, q01, q11 = get(k), get(k + ny), get(k + 1), get(k + ny + 1)
     return (q00 * (1 - tx) * (1 - ty) + q10 * tx * (1 - ty)
             + q01 * (1 - tx) * ty + q11 * tx * ty)
 
@@ -92,7 +81,6 @@ class Motor(eqx.Module):
 
     loss_motor: Float[Array, "ns nt"]
     loss_inverter: Float[Array, "ns nt"]
-    loss_motor_cells: Float[Array, "ns1 nt1 4"]
     speed0: float = eqx.field(static=True)
     dspeed: float = eqx.field(static=True)
     torque0: float = eqx.field(static=True)
@@ -112,7 +100,7 @@ class Motor(eqx.Module):
 
     def loss(self, omega, torque):
         """Motor-only loss P_loss,m [W] at (omega [rad/s], torque [N m])."""
-        return bilinear_packed(self.loss_motor_cells, self.speed0, self.dspeed, self.torque0,
+        return bilinear_uniform(self.loss_motor, self.speed0, self.dspeed, self.torque0,
                                self.dtorque, jnp.abs(omega), torque)
 
     def electrical_power(self, omega, torque):
@@ -165,7 +153,6 @@ def load_leaf_motor(max_torque_nm=287.0, max_power_kw=80.0, max_speed_rpm=10000.
     k = float(max_torque_nm) / _MAP_TORQUE_MAX_NM if map_scaling == "linear" else 1.0
     return Motor(
         loss_motor=jnp.asarray(lm * k), loss_inverter=jnp.asarray(li * k),
-        loss_motor_cells=pack_corners(jnp.asarray(lm * k)),
         speed0=float(speed[0]), dspeed=float(speed[1] - speed[0]),
         torque0=float(torque[0] * k), dtorque=float((torque[1] - torque[0]) * k),
         max_torque=jnp.asarray(float(max_torque_nm)),

@@ -63,12 +63,13 @@ def operating_points(vehicle: Vehicle, motor: Motor, gearbox: AbstractGearbox,
     braking = p_req < 0
     p_inertia = (v * a / rw ** 2)[:, None] * j_wheel[None, :]     # (n, N)
     p_load = jnp.where(braking, vehicle.regen_fraction * p_req, p_req)[:, None] + p_inertia
-    omega = (v / rw)[:, None] * g[None, :]                         # (n, N)
+    omega_wheel = v / rw                                           # (n,), design-independent
+    omega = omega_wheel[:, None] * g[None, :]                      # (n, N)
     moving = omega > _OMEGA_EPS
     safe_omega = jnp.where(moving, omega, 1.0)
     t_load = jnp.where(moving, p_load / safe_omega, 0.0)
     # the gear index is static (N is small): no select over all gears' branches under vmap
-    loss = jnp.stack([gearbox.loss(state, e, omega[:, e], t_load[:, e])
+    loss = jnp.stack([gearbox.loss(state, e, omega[:, e], t_load[:, e], omega_wheel=omega_wheel)
                       for e in range(ratios.shape[0])], axis=1)
     loss = jnp.where(moving, loss, 0.0)
     p_m = p_load + loss

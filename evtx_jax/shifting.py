@@ -58,6 +58,7 @@ __all__ = [
     "slip_energy",
     "shift_energy",
     "shift_cost_matrix",
+    "neighbour_shift_costs",
 ]
 
 _ZETA_MODES = ("match_tolerance", "fixed")
@@ -206,14 +207,25 @@ def slip_energy(
         j2: inertia between the second plate and the wheels, at clutch speed [kg m^2].
     """
     d, tol, active, d_safe = _active_and_safe(d_omega0, params)
-    zeta = jnp.where(active, slip_rate(d_safe, params), 0.0)
     t_sh = jnp.asarray(params.t_sh, d_safe.dtype)
     tq = jnp.asarray(torque_m)
     if params.torque_sign == "absolute":
         tq = jnp.abs(tq)
     j_eq = equivalent_inertia(j1, j2)
-    e_torque = tq * d_safe * _one_minus_exp_over(zeta, t_sh)
-    e_inertia = 0.5 * j_eq * d_safe * d_safe * (-jnp.expm1(-2.0 * zeta * t_sh))
+    if params.zeta_mode == "match_tolerance":
+        # e^{-zeta t_sh} = tol / d: one log, no exponential (the same closed form)
+        x = jnp.log(d_safe / tol)                      # zeta t_sh > 0 where active
+        small = x < 1e-2
+        x_safe = jnp.where(small, 1.0, x)
+        # (d - tol) / x = tol (e^x - 1) / x, its series below x = 1e-2 (error < 1e-10)
+        ratio = jnp.where(small, tol * (1.0 + x / 2.0 + x * x / 6.0 + x * x * x / 24.0),
+                          (d_safe - tol) / x_safe)
+        e_torque = tq * ratio * t_sh
+        e_inertia = 0.5 * j_eq * (d_safe * d_safe - tol * tol)
+    else:
+        zeta = jnp.where(active, slip_rate(d_safe, params), 0.0)
+        e_torque = tq * d_safe * _one_minus_exp_over(zeta, t_sh)
+        e_inertia = 0.5 * j_eq * d_safe * d_safe * (-jnp.expm1(-2.0 * zeta * t_sh))
     return jnp.where(active, e_torque + e_inertia, 0.0)
 
 
@@ -269,11 +281,41 @@ def shift_cost_matrix(
     omega = jnp.where(jnp.isfinite(omega), omega, 0.0)
     torque = jnp.where(jnp.isfinite(torque), torque, 0.0)
     n = omega.shape[-1]
-    d0 = jnp.abs(omega[:, :, None] - omega[:, None, :])  # [t, i(from), k(to)]
-    tq = torque[:, None, :]
-    j2k = jnp.asarray(j2)[None, None, :]
-    e = shift_energy(d0, tq, j1, j2k, actuation_energy, params)
+    j2 = jnp.broadcast_to(jnp.asarray(j2), (n,))
     mask = transition_mask(n, max_step)
-    eye = np.eye(n, dtype=bool)
-    e = jnp.where(mask, e, jnp.inf)
-    return jnp.where(eye, jnp.zeros((), e.dtype), e)
+    # only the admissible off-diagonal transitions are evaluated (static pairs)
+    pairs = [(i, k) for i in range(n) for k in range(n) if i != k and mask[i, k]]
+    if pairs:
+        src = np.array([p[0] for p in pairs])
+        dst = np.array([p[1] for p in pairs])
+        d0 = jnp.abs(omega[:, src] - omega[:, dst])                    # (T, P)
+        e = shift_energy(d0, torque[:, dst], j1, j2[dst], actuation_energy, params)
+    zero = jnp.zeros(omega.shape[:1], omega.dtype)
+    inf = jnp.full(omega.shape[:1], jnp.inf, omega.dtype)
+    col = {p: e[:, m] for m, p in enumerate(pairs)}
+    rows = [jnp.stack([zero if i == k else col.get((i, k), inf) for k in range(n)], axis=-1)
+            for i in range(n)]
+    return jnp.stack(rows, axis=-2)
+
+
+def neighbour_shift_costs(
+    omega_m: Float[ArrayLike, "T N"],
+    torque_m: Float[ArrayLike, "T N"],
+    j1: Float[ArrayLike, ""],
+    j2: Float[ArrayLike, " N"],
+    actuation_energy: Float[ArrayLike, ""],
+    params: ShiftParams = ShiftParams(),
+) -> tuple[Float[Array, "T Nm1"], Float[Array, "T Nm1"]]:
+    """The neighbouring-shift entries of :func:`shift_cost_matrix` (``max_step=1``), for
+    :func:`evtx_jax.dp.solve_neighbour_batch`: ``up[t, i]`` = out[t, i, i+1] (upshift
+    i -> i+1 into step t) and ``down[t, i]`` = out[t, i+1, i], the same numbers."""
+    omega = jnp.asarray(omega_m)
+    torque = jnp.asarray(torque_m)
+    omega = jnp.where(jnp.isfinite(omega), omega, 0.0)
+    torque = jnp.where(jnp.isfinite(torque), torque, 0.0)
+    n = omega.shape[-1]
+    j2 = jnp.broadcast_to(jnp.asarray(j2), (n,))
+    d0 = jnp.abs(omega[:, :-1] - omega[:, 1:])
+    up = shift_energy(d0, torque[:, 1:], j1, j2[1:], actuation_energy, params)
+    down = shift_energy(d0, torque[:, :-1], j1, j2[:-1], actuation_energy, params)
+    return up, down

@@ -295,3 +295,59 @@ def test_associative_equals_solve():
         assert np.isposinf(float(a.cost)) and not bool(a.feasible)
         np.testing.assert_array_equal(a.gears, 0 if g0 is None else g0)
         assert not np.isnan(np.asarray(a.value)).any()
+
+
+def _neighbour_batch(rng, n, n_t, b, *, ties):
+    """Random (stage, up, down) batches with +inf stages, blocked and NaN shifts, ties."""
+    if ties:
+        stage = rng.integers(0, 4, (b, n_t, n)).astype(float)
+        up = rng.integers(0, 3, (b, n_t, n - 1)).astype(float)
+        down = rng.integers(0, 3, (b, n_t, n - 1)).astype(float)
+    else:
+        stage = rng.uniform(0.0, 10.0, (b, n_t, n))
+        up = rng.uniform(0.0, 2.0, (b, n_t, n - 1))
+        down = rng.uniform(0.0, 2.0, (b, n_t, n - 1))
+    stage[rng.uniform(size=stage.shape) < 0.2] = np.inf
+    up[rng.uniform(size=up.shape) < 0.1] = np.inf
+    down[rng.uniform(size=down.shape) < 0.05] = np.nan
+    stage[-1] = np.inf                       # one design infeasible throughout
+    return stage, up, down
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_neighbour_batch_equals_solve_and_brute_force(n):
+    """The batched neighbour DP is bit-identical to the vmapped generic solver on the
+    same costs (ties, +inf, NaN, blocked shifts; every initial-gear rule; float64 and
+    float32 with its normalisation), and equals brute force on short cycles."""
+    rng = np.random.default_rng(7 + n)
+    for ties in (False, True):
+        stage, up, down = _neighbour_batch(rng, n, SHORT[n], 6, ties=ties)
+        shift = np.asarray(jax.vmap(dp.neighbour_shift_cost)(up, down))
+        for dtype in (np.float64, np.float32):
+            for g0 in (0, n - 1, None):
+                nb = dp.solve_neighbour_batch(stage.astype(dtype), up.astype(dtype),
+                                              down.astype(dtype), initial_gear=g0)
+                ref = vsolve(stage.astype(dtype), shift.astype(dtype), g0)
+                np.testing.assert_array_equal(np.asarray(nb.cost), np.asarray(ref.cost))
+                np.testing.assert_array_equal(np.asarray(nb.gears), np.asarray(ref.gears))
+                np.testing.assert_array_equal(np.asarray(nb.n_shifts), np.asarray(ref.n_shifts))
+                if dtype is np.float64:
+                    for b in range(stage.shape[0]):
+                        assert_same(slice_sol(nb, b), dp.brute_force(stage[b], shift[b], g0))
+        assert not np.isfinite(float(nb.cost[-1])) and not bool(nb.feasible[-1])
+        assert np.isfinite(np.asarray(nb.cost[:-1])).sum() >= 3
+
+
+def test_neighbour_batch_long_cycle_vs_numpy():
+    rng = np.random.default_rng(3)
+    stage = rng.uniform(0.0, 1e4, (2, LONG, 2))
+    stage[rng.uniform(size=stage.shape) < 0.05] = np.inf
+    stage[:, 0, 0] = 1.0
+    up = rng.uniform(0.0, 300.0, (2, LONG, 1))
+    down = rng.uniform(0.0, 300.0, (2, LONG, 1))
+    sol = dp.solve_neighbour_batch(stage, up, down, initial_gear=0)
+    shift = np.asarray(jax.vmap(dp.neighbour_shift_cost)(up, down))
+    for b in range(2):
+        ref = dp.solve_numpy(stage[b], shift[b], 0)
+        assert float(sol.cost[b]) == ref["cost"]
+        np.testing.assert_array_equal(np.asarray(sol.gears[b]), ref["gears"])

@@ -434,3 +434,53 @@ def test_paper_printed_options_run(n_gears, config):
     ratios, fd = LEAF if n_gears == 1 else TWO_GT
     st = make_gb(n_gears, **CONFIGS[config]).prepare(ratios, fd)
     assert 500 < float(st.mass_kg) < 5000  # the as-printed shafts: a gearbox of ~1 t
+
+
+# ------------------------------------------------------------- wheel-speed tables, shared path
+def test_shared_wheel_speed_lookup_equals_per_point_lookup_and_direct_beyond():
+    """The cycle path (``omega_wheel`` given: one interpolation matrix for the batch) and
+    the per-point path give the same loss; beyond the tabulated wheel speed the per-point
+    path is the direct model exactly, inside it is the tables (close to direct)."""
+    gb = make_gb(2)
+    ratios, fd = TWO_GT
+    st = gb.prepare(ratios, fd)
+    gd = make_gb(2, evaluation="direct")
+    sd = gd.prepare(ratios, fd)
+    w_wheel = np.linspace(0.0, 150.0, 301)                  # the default table range
+    tq = np.linspace(-200.0, 250.0, 301)
+    for e in range(2):
+        g_e = float(ratios[e] * fd)
+        w = w_wheel * g_e
+        f = jax.jit(lambda a, b, c, e=e: (gb.loss(st, e, a, b, omega_wheel=c), gb.loss(st, e, a, b),
+                                          gd.loss(sd, e, a, b)))
+        shared, point, direct = (np.asarray(x) for x in f(w, tq, w_wheel))
+        np.testing.assert_allclose(shared, point, rtol=1e-9, atol=1e-9)
+        big = (np.abs(tq) >= 20.0) & (w >= 100.0)
+        rel = (np.abs(point - direct) / direct)[big]
+        # the loss jumps by ~14 W at 419 rad/s in gear 2 (a churning flow-regime switch),
+        # which linear interpolation smears over one node: 3.1 % there (the earlier
+        # input-speed tables: 3.0 %); elsewhere as the map test (0.37 % max)
+        assert rel.max() < 4e-2
+        assert np.percentile(rel, 98) < 6e-3
+        # beyond the table (wheel speed 150..220 rad/s): the direct model itself
+        w2 = np.linspace(151.0, 220.0, 50) * g_e
+        t2 = np.linspace(-100.0, 100.0, 50)
+        f2 = jax.jit(lambda a, b, e=e: (gb.loss(st, e, a, b), gd.loss(sd, e, a, b)))
+        beyond, exact = (np.asarray(x) for x in f2(w2, t2))
+        np.testing.assert_allclose(beyond, exact, rtol=1e-12)
+
+
+def test_problem_rejects_tables_that_do_not_cover_the_cycle():
+    from hydra import compose, initialize_config_dir
+
+    from evtx_jax.codesign import Problem
+    from evtx_jax.config import build_problem
+
+    with initialize_config_dir(str(CONF.resolve()), version_base="1.3"):
+        cfg = compose("sweep", overrides=["+vehicle=leaf", "transmission=fgt"])
+    problem, _ = build_problem(cfg)
+    top = float(np.max(np.asarray(problem.cycle.v))) / float(problem.vehicle.wheel_radius)
+    assert float(problem.gearbox.table_wheel_speed) == pytest.approx(1.02 * top)
+    low = eqx.tree_at(lambda g: g.table_wheel_speed, problem.gearbox, jnp.asarray(0.5 * top))
+    with pytest.raises(ValueError, match="table_wheel_speed"):
+        Problem(vehicle=problem.vehicle, motor=problem.motor, gearbox=low, cycle=problem.cycle)

@@ -218,3 +218,19 @@ def test_bad_options():
         sh.ShiftParams(zeta_mode="nope")
     with pytest.raises(ValueError):
         sh.ShiftParams(torque_sign="nope")
+
+
+def test_neighbour_shift_costs_are_the_matrix_entries():
+    rng = np.random.default_rng(5)
+    n_t, n = 9, 3
+    omega = rng.uniform(0, 1000, (n_t, n))
+    torque = rng.uniform(-287, 287, (n_t, n))
+    omega[2, 1] = np.inf                                  # non-finite inputs -> 0, finite cost
+    j2 = np.array([0.02, 0.03, 0.04])
+    m = np.asarray(shift_cost_matrix(omega, torque, 0.05, j2, 49.5, P))
+    up, down = (np.asarray(x) for x in sh.neighbour_shift_costs(omega, torque, 0.05, j2, 49.5, P))
+    assert up.shape == down.shape == (n_t, n - 1)
+    for i in range(n - 1):
+        np.testing.assert_array_equal(up[:, i], m[:, i, i + 1])
+        np.testing.assert_array_equal(down[:, i], m[:, i + 1, i])
+    assert np.isfinite(up).all() and np.isfinite(down).all()
