@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import jax
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
@@ -16,6 +16,13 @@ def supports(gearbox) -> bool:
     return type(gearbox).__name__ != "FixedEfficiencyGearbox"
 
 
+@eqx.filter_jit
+def _map_losses(gb, ratios, fd, gear, w, t):
+    """prepare + loss on a grid, one compiled call (eager prepare = hundreds of
+    small compilations, ~20 s)."""
+    return gb.loss(gb.prepare(ratios, fd), gear, w, t)
+
+
 def efficiency_map(problem, teeth, gear: int, n_w: int = 120, n_t: int = 100):
     """Gearbox efficiency eta = P_out / P_in over input speed x input load torque.
 
@@ -26,12 +33,11 @@ def efficiency_map(problem, teeth, gear: int, n_w: int = 120, n_t: int = 100):
     t = jnp.asarray(np.asarray(teeth), dtype=float)
     ratios, fd = t[:-1] / nt, t[-1] / nt
     gb = problem.gearbox
-    state = gb.prepare(ratios, fd)
     w = np.linspace(problem.motor.max_speed * 0.01, float(problem.motor.max_speed), n_w)
     tq = np.linspace(-float(problem.motor.max_torque), float(problem.motor.max_torque), n_t)
     W, T = np.meshgrid(w, tq, indexing="ij")
-    loss = np.asarray(jax.jit(lambda a, b: gb.loss(state, jnp.asarray(gear), a, b))(
-        jnp.asarray(W), jnp.asarray(T)))
+    loss = np.asarray(_map_losses(gb, ratios, fd, jnp.asarray(gear), jnp.asarray(W),
+                                  jnp.asarray(T)))
     p = W * T
     with np.errstate(divide="ignore", invalid="ignore"):
         eta = np.where(p >= 0, p / (p + loss), (-p - loss) / (-p))
