@@ -7,20 +7,22 @@ The public API (a thin re-export; each name lives in the module of its concept):
 * gearboxes: :class:`AbstractGearbox`, :class:`FixedEfficiencyGearbox`,
   :class:`AnalyticGearbox` (:func:`build_analytic_gearbox`), the layout
   :func:`design_gearbox` with :class:`LayoutParams`;
-* the co-design problem: :class:`Problem`, :func:`evaluate_design`,
+* the co-design problem: :class:`Problem`, :func:`evaluate_design`, :func:`evaluate_batch`,
   :func:`evaluate_designs`, :func:`simulate_design`, :class:`Status`;
-* optimal control: :func:`solve_dp` (``evtx_jax.dp.solve``), :class:`ShiftParams`;
+* optimal control: :func:`solve_dp` (``evtx_jax.dp.solve``), :func:`solve_dp_batch`
+  (``evtx_jax.dp.solve_neighbour_batch``), :class:`ShiftParams`;
 * studies: :func:`run_sweep`, :func:`run_evaluate`, :func:`build_problem`,
   :func:`enumerate_designs`.
 """
 
-from .codesign import (DesignResult, Problem, Status, evaluate_design, evaluate_designs,
-                       simulate_design)
+from .codesign import (DesignResult, Problem, Status, evaluate_batch, evaluate_design,
+                       evaluate_designs, simulate_design)
 from .config import build_problem
 from .cycles import Cycle, CycleError, load_cycle
 from .designspace import enumerate_designs
 from .dp import DPSolution
 from .dp import solve as solve_dp
+from .dp import solve_neighbour_batch as solve_dp_batch
 from .gearbox import AbstractGearbox, FixedEfficiencyGearbox, GearboxState
 from .gearbox_analytic import AnalyticGearbox, build_analytic_gearbox
 from .layout import GearboxLayout, LayoutParams, design_gearbox
@@ -35,7 +37,7 @@ __all__ = [
     "AbstractGearbox", "AnalyticGearbox", "Cycle", "CycleError", "DPSolution", "DesignResult",
     "FixedEfficiencyGearbox", "GearboxLayout", "GearboxState", "LayoutParams", "Motor",
     "Problem", "ShiftParams", "Status", "Vehicle", "build_analytic_gearbox", "build_problem",
-    "design_gearbox", "enumerate_designs", "evaluate_design", "evaluate_designs",
-    "load_cycle", "load_leaf_motor", "run_evaluate", "run_sweep", "simulate_design",
-    "solve_dp",
+    "design_gearbox", "enumerate_designs", "evaluate_batch", "evaluate_design",
+    "evaluate_designs", "load_cycle", "load_leaf_motor", "run_evaluate", "run_sweep",
+    "simulate_design", "solve_dp", "solve_dp_batch",
 ]

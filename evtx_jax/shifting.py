@@ -245,6 +245,16 @@ def shift_energy(
     return slip_energy(d_omega0, torque_m, j1, j2, params) + jnp.asarray(actuation_energy)
 
 
+def _finite_inputs(omega_m, torque_m, j2):
+    """Non-finite speeds/torques (gear infeasible there) -> 0, so shift costs stay finite;
+    J2 broadcast to one value per gear."""
+    omega = jnp.asarray(omega_m)
+    torque = jnp.asarray(torque_m)
+    omega = jnp.where(jnp.isfinite(omega), omega, 0.0)
+    torque = jnp.where(jnp.isfinite(torque), torque, 0.0)
+    return omega, torque, jnp.broadcast_to(jnp.asarray(j2), omega.shape[-1:])
+
+
 def shift_cost_matrix(
     omega_m: Float[ArrayLike, "T N"],
     torque_m: Float[ArrayLike, "T N"],
@@ -276,12 +286,8 @@ def shift_cost_matrix(
         j1: J1 [kg m^2]. j2: J2 per target gear [kg m^2], (N,).
         actuation_energy: E_a,cl + E_a,syn per shift [J].
     """
-    omega = jnp.asarray(omega_m)
-    torque = jnp.asarray(torque_m)
-    omega = jnp.where(jnp.isfinite(omega), omega, 0.0)
-    torque = jnp.where(jnp.isfinite(torque), torque, 0.0)
+    omega, torque, j2 = _finite_inputs(omega_m, torque_m, j2)
     n = omega.shape[-1]
-    j2 = jnp.broadcast_to(jnp.asarray(j2), (n,))
     mask = transition_mask(n, max_step)
     # only the admissible off-diagonal transitions are evaluated (static pairs)
     pairs = [(i, k) for i in range(n) for k in range(n) if i != k and mask[i, k]]
@@ -309,12 +315,8 @@ def neighbour_shift_costs(
     """The neighbouring-shift entries of :func:`shift_cost_matrix` (``max_step=1``), for
     :func:`evtx_jax.dp.solve_neighbour_batch`: ``up[t, i]`` = out[t, i, i+1] (upshift
     i -> i+1 into step t) and ``down[t, i]`` = out[t, i+1, i], the same numbers."""
-    omega = jnp.asarray(omega_m)
-    torque = jnp.asarray(torque_m)
-    omega = jnp.where(jnp.isfinite(omega), omega, 0.0)
-    torque = jnp.where(jnp.isfinite(torque), torque, 0.0)
+    omega, torque, j2 = _finite_inputs(omega_m, torque_m, j2)
     n = omega.shape[-1]
-    j2 = jnp.broadcast_to(jnp.asarray(j2), (n,))
     d0 = jnp.abs(omega[:, :-1] - omega[:, 1:])
     up = shift_energy(d0, torque[:, 1:], j1, j2[1:], actuation_energy, params)
     down = shift_energy(d0, torque[:, :-1], j1, j2[:-1], actuation_energy, params)

@@ -62,24 +62,23 @@ STUDIES = [  # (dir under out/, title, what it answers, command)
      "How much energy does each degree of required launch gradeability cost, and which "
      "design does each demand pick? (`constraints=launch_peak_accel`, so the demand binds)",
      "bash experiments/study_inclination.sh fgt"),
-    ("studies/inclination_2gt", "Gradeability demand, 2GT (teeth_step=3)",
-     "The same for the two-gear transmission, on every third tooth count (a coarser grid "
-     "than the paper's, to keep it to minutes on a CPU).",
+    ("studies/inclination_2gt", "Gradeability demand, 2GT",
+     "The same for the two-gear transmission, on the full teeth grid.",
      "bash experiments/study_inclination.sh 2gt"),
     ("studies/cycles_fgt", "Drive cycle, FGT",
      "Does the optimal reducer depend on the mission? `cadc`, `wltc3b`, `nedc` and "
      "`cadc_motorway150` (the CADC with its faster motorway part); compare Wh/km across "
      "cycles, E_ac is per cycle.",
      "bash experiments/study_cycles.sh fgt"),
-    ("studies/cycles_2gt", "Drive cycle, 2GT (teeth_step=3)",
-     "The same for the 2GT on every third tooth count.",
+    ("studies/cycles_2gt", "Drive cycle, 2GT",
+     "The same for the 2GT on the full teeth grid.",
      "bash experiments/study_cycles.sh 2gt"),
     ("studies/pinion_fgt", "Pinion teeth N_t, FGT",
      f"The paper fixes N_t = {PAPER_PINION} (ratio step 1/{PAPER_PINION}). What do a "
      "smaller and a larger pinion (`transmission.pinion_teeth`) change?",
      "bash experiments/study_pinion.sh fgt"),
-    ("studies/pinion_2gt", "Pinion teeth N_t, 2GT (teeth_step=3)",
-     "The same for the 2GT on every third tooth count.",
+    ("studies/pinion_2gt", "Pinion teeth N_t, 2GT",
+     "The same for the 2GT on the full teeth grid.",
      "bash experiments/study_pinion.sh 2gt"),
     ("models/shaft_sizing", "Model choice: shaft sizing",
      "`tau_allow` (ours: shafts sized for the allowable torsional stress "

@@ -17,7 +17,7 @@ if wants fgt "$@"; then
   sweep $T/fgt_none              transmission=fgt cycle=cadc constraints=none
 fi
 if wants 2gt "$@"; then
-  # optimal 2GT on the full teeth grid (the paper's 65,820-design problem; slow on a CPU)
+  # optimal 2GT on the full teeth grid (the paper's 65,820-design problem)
   sweep $T/2gt_paper transmission=2gt cycle=cadc constraints=paper
 fi
 if wants 2gt_launch "$@"; then
@@ -25,7 +25,7 @@ if wants 2gt_launch "$@"; then
   sweep $T/2gt_launch_peak_accel transmission=2gt cycle=cadc constraints=launch_peak_accel
 fi
 if wants 2gt_coarse "$@"; then
-  # the same on every second tooth count (a quick stand-in while the full grid is slow)
+  # the same on every second tooth count (a quicker stand-in)
   sweep $T/2gt_paper_step2 transmission=2gt transmission.teeth_step=2 cycle=cadc constraints=paper
 fi
 if wants paper_designs "$@"; then

@@ -1,6 +1,8 @@
 """The thin public API: every exported name exists and the top-level pieces compose."""
 
+import jax
 import jax.numpy as jnp
+import numpy as np
 import pytest
 
 import evtx_jax
@@ -39,3 +41,26 @@ def test_vehicle_file_and_missing_vehicle(tmp_path):
     with pytest.raises(ConfigError, match="unknown field"):
         build_vehicle({"mass_kg": 1, "frontal_area_m2": 1, "drag_coefficient": 0.3,
                        "rolling_resistance": 0.01, "wheel_radius_m": 0.3, "wheels": 4})
+
+
+def test_evaluate_batch_equals_one_at_a_time_and_vmap_2gt():
+    """The batched entry point (one DP for the batch) against evaluate_design per design
+    and jax.vmap(evaluate_design): same energies, shift counts and status."""
+    cyc = evtx_jax.load_cycle("nedc")
+    veh = evtx_jax.Vehicle.create(mass_kg=1513, frontal_area_m2=2.27, drag_coefficient=0.29,
+                                  rolling_resistance=0.0085, wheel_radius_m=0.3,
+                                  wheel_mass_kg=4 * 9.0)
+    prob = evtx_jax.Problem(vehicle=veh, motor=evtx_jax.load_leaf_motor(),
+                            gearbox=evtx_jax.FixedEfficiencyGearbox(2, 0.97, actuation=60.0),
+                            cycle=cyc, shift=evtx_jax.ShiftParams())
+    teeth = jnp.array([[60, 30, 50], [45, 25, 60], [85, 80, 85]])   # the last too fast
+    batch = evtx_jax.evaluate_batch(prob, teeth)
+    vm = jax.vmap(lambda t: evtx_jax.evaluate_design(prob, t))(teeth)
+    for i in range(teeth.shape[0]):
+        one = evtx_jax.evaluate_design(prob, teeth[i])
+        for r in (one, jax.tree.map(lambda x: x[i], vm)):
+            assert float(r.energy) == float(batch.energy[i])
+            assert int(r.n_shifts) == int(batch.n_shifts[i])
+            assert int(r.status) == int(batch.status[i])
+    assert np.isfinite(np.asarray(batch.energy[:2])).all() and int(batch.n_shifts[1]) > 0
+    assert int(batch.status[2]) == evtx_jax.Status.INFEASIBLE and np.isposinf(float(batch.energy[2]))
