@@ -715,10 +715,17 @@ def deviations(out: Path, runs: dict) -> str:
                      "different codes are only comparable with the same scheme and cycle data.")
     if fp and fl:
         d1 = pct(fp["best"]["energy_kwh"], runs["fgt_none"]["best"]["energy_kwh"]) if fn else None
-        L.append(f"* **Float32 round-off.** Our sweeps run in float32 (`sweep.precision`): the "
-                 f"same design evaluated in two sweeps that differ only in the gradeability rule "
-                 f"(`fgt_paper`, `fgt_none`) differs by {f(d1, 4, True)} % in E_ac (the chunks "
-                 "are batched differently); designs closer than that are ties.")
+        if d1 is not None and fp["best"]["energy_kwh"] == runs["fgt_none"]["best"]["energy_kwh"]:
+            L.append("* **Float32 round-off.** Our sweeps run in float32 (`sweep.precision`): "
+                     "the same design evaluated in two sweeps that differ only in the gradeability "
+                     "rule (`fgt_paper`, `fgt_none`, batched in different chunks) has the same "
+                     "E_ac to the last digit here; float32 against float64 differs by a few 1e-6 "
+                     "(benchmarks/README.md), so designs closer than that are ties.")
+        else:
+            L.append(f"* **Float32 round-off.** Our sweeps run in float32 (`sweep.precision`): the "
+                     f"same design evaluated in two sweeps that differ only in the gradeability rule "
+                     f"(`fgt_paper`, `fgt_none`) differs by {f(d1, 4, True)} % in E_ac (the chunks "
+                     "are batched differently); designs closer than that are ties.")
     tcfg = (run_config(out / "table3" / "fgt_paper") or {}).get("transmission", {})
     grid = (f"gamma in [{tcfg.get('ratio_min')}, {tcfg.get('ratio_max')}] step "
             f"1/{tcfg.get('pinion_teeth')}") if tcfg else "the integer teeth grid"
