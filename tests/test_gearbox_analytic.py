@@ -456,7 +456,7 @@ def test_shared_wheel_speed_lookup_equals_per_point_lookup_and_direct_beyond():
         shared, point, direct = (np.asarray(x) for x in f(w, tq, w_wheel))
         np.testing.assert_allclose(shared, point, rtol=1e-9, atol=1e-9)
         big = (np.abs(tq) >= 20.0) & (w >= 100.0)
-        rel = (np.abs(point - direct) / direct)[big]
+        rel = np.abs(point - direct)[big] / direct[big]
         # the loss jumps by ~14 W at 419 rad/s in gear 2 (a churning flow-regime switch),
         # which linear interpolation smears over one node: 3.1 % there (the earlier
         # input-speed tables: 3.0 %); elsewhere as the map test (0.37 % max)
