@@ -129,7 +129,7 @@ class AnalyticGearbox(AbstractGearbox):
     evaluation: str = eqx.field(static=True, default="tables")
     backward_iterations: int = eqx.field(static=True, default=1)
     n_speed_nodes: int = eqx.field(static=True, default=96)
-    n_torque_nodes: int = eqx.field(static=True, default=32)
+    n_torque_nodes: int = eqx.field(static=True, default=16)
 
     def __check_init__(self):
         if self.immersion not in IMMERSION_RULES:
@@ -252,16 +252,12 @@ class AnalyticGearbox(AbstractGearbox):
             return 0.5 * (log_lo + log_hi)[:, None] + 0.5 * (log_hi - log_lo)[:, None] * z
 
         g_of = lambda p, t: mesh_sliding_torque_factor(p, oil_f, self.mesh, t)  # noqa: E731
-        # the final drive alone first (its torque T gamma_e spans every gear's) ...
-        fd_hi = jnp.log(self.max_motor_torque * 1.5 * jnp.max(ge))
-        fd_lo = fd_hi + jnp.log(_FIT_TORQUE_SPAN)
-        fd_coef = fit(g_of(sel(n), jnp.exp(nodes(fd_lo[None], fd_hi[None])[0])))
-        # ... then per gear e: G_e(T) = G_pair(T) + G_fd(T gamma_e) gamma_e^-ex, fitted
+        # per gear e: G_e(T) = G_pair(T) + G_fd(T gamma_e) gamma_e^-ex at the nodes, fitted
         log_hi = jnp.full((n,), 1.0) * jnp.log(self.max_motor_torque * 1.5)
         log_lo = log_hi + jnp.log(_FIT_TORQUE_SPAN)
         x = nodes(log_lo, log_hi)                              # log pinion torque (N, nt)
         g_pair = jax.vmap(g_of)(sel(slice(0, n)), jnp.exp(x))
-        g_fd = _fit_eval(fd_lo, fd_hi, fd_coef, x + jnp.log(ge)[:, None])
+        g_fd = jax.vmap(lambda t: g_of(sel(n), t))(jnp.exp(x) * ge[:, None])
         coef = fit(g_pair + g_fd * (ge ** (-ex))[:, None])     # (N, D+1)
         c_roll = jax.vmap(lambda p: mesh_rolling_coefficient(p, oil_f, self.mesh))(pairs)
         roll = c_roll[:n] + c_roll[n] * ge ** (a_t - a_w)    # (N,)
@@ -427,5 +423,5 @@ def build_analytic_gearbox(cfg: dict, *, n_gears: int, max_motor_torque: float,
         evaluation=str(c.get("evaluation", "tables")),
         backward_iterations=int(c.get("backward_iterations", 1)),
         n_speed_nodes=int(c.get("n_speed_nodes", 96)),
-        n_torque_nodes=int(c.get("n_torque_nodes", 32)),
+        n_torque_nodes=int(c.get("n_torque_nodes", 16)),
     )

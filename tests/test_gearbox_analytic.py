@@ -484,3 +484,34 @@ def test_problem_rejects_tables_that_do_not_cover_the_cycle():
     low = eqx.tree_at(lambda g: g.table_wheel_speed, problem.gearbox, jnp.asarray(0.5 * top))
     with pytest.raises(ValueError, match="table_wheel_speed"):
         Problem(vehicle=problem.vehicle, motor=problem.motor, gearbox=low, cycle=problem.cycle)
+
+
+def test_sliding_fit_per_gear_matches_quadrature():
+    """The per-gear sliding fit (engaged pair + final drive, 16 log-torque nodes) against
+    the quadrature of both meshes, from 0.5 N m to 1.5 T_max: measured <= 3.2e-5 on these
+    designs, including a low second gear whose final-drive torque T gamma_2 is small (an
+    earlier fit of the final drive alone was up to 6 % off there)."""
+    import evtx_jax.gearbox_analytic as GA
+    from evtx_jax.gears import sliding_speed_exponent
+
+    gb = make_gb(2)
+    ex = sliding_speed_exponent(gb.mesh)
+    oil_f = oil_state(gb.oil, gb.temperature_k)
+
+    @eqx.filter_jit
+    def both(ratios, fd, t):
+        tab = gb.prepare(ratios, fd).extras
+        pairs = gb._pairs(tab.layout)
+        sel = lambda j: jax.tree_util.tree_map(lambda a: a[j], pairs)  # noqa: E731
+        out = []
+        for e in range(2):
+            ge = tab.layout.ratios[e]
+            quad = (G.mesh_sliding_torque_factor(sel(e), oil_f, gb.mesh, t)
+                    + G.mesh_sliding_torque_factor(sel(2), oil_f, gb.mesh, t * ge) * ge ** (-ex))
+            out.append(GA._sliding_fit(tab, e, jnp.log(t)) / quad - 1.0)
+        return jnp.stack(out)
+
+    t = jnp.exp(jnp.linspace(np.log(0.5), np.log(1.5 * T_MAX), 300))
+    for k1, k2, kfd in ((45, 25, 60), (85, 17, 20), (20, 18, 85), (51, 26, 42)):
+        rel = np.abs(np.asarray(both(jnp.array([k1 / NT, k2 / NT]), kfd / NT, t)))
+        assert rel.max() < 1e-4, (k1, k2, kfd, rel.max())

@@ -9,7 +9,7 @@ immersion: final_drive       # final_drive | all_gears | none
 evaluation: tables           # tables (fast, separable tables) | direct (every model at every point)
 backward_iterations: 1       # fixed-point steps for the mesh torque (load + loss)
 n_speed_nodes: 96           # wheel-speed nodes of the tables, over [0, 1.02 x the cycle's top wheel speed]
-n_torque_nodes: 32          # log-torque nodes of the per-gear sliding fit
+n_torque_nodes: 16          # log-torque nodes of the per-gear sliding fit (16 fits as well as 32)
 layout:
   shaft_sizing: tau_allow    # tau_allow | paper (sigma_s as printed: 0.625 MPa, huge shafts)
   tau_allow: 40.0e6          # [Pa] allowable torsional stress
