@@ -59,9 +59,9 @@ class Problem(eqx.Module):
         return self.gearbox.n_gears
 
     def __check_init__(self):
-        # a gearbox that tabulates its losses over wheel speed must cover the cycle's
-        lim = getattr(self.gearbox, "table_wheel_speed", None)
-        if lim is None or getattr(self.gearbox, "evaluation", "tables") != "tables":
+        # a gearbox whose tables cover a range of wheel speeds must cover the cycle's
+        lim = self.gearbox.wheel_speed_limit()
+        if lim is None:
             return
         try:
             top = float(np.max(np.asarray(self.cycle.v))) / float(self.vehicle.wheel_radius)

@@ -188,6 +188,14 @@ def _select(q: Array) -> tuple[Array, Array]:
     return m, choice
 
 
+def _split(v: Array) -> tuple[Array, Array]:
+    """(v - min_i v, min_i v) over the gear axis 0 (``normalize``), the min guarded to 0
+    where v is all +inf (no inf - inf)."""
+    mn = jnp.min(v, axis=0)
+    mn = jnp.where(jnp.isfinite(mn), mn, jnp.zeros((), v.dtype))
+    return v - mn, mn
+
+
 def _policy_dtype(n: int):
     return jnp.int8 if n <= 127 else jnp.int32
 
@@ -271,12 +279,6 @@ def solve(
     if normalize is None:
         normalize = jnp.dtype(stage.dtype).itemsize < 8
 
-    def split(v):
-        """(v - min v, min v), the min guarded to 0 where v is all +inf (no inf - inf)."""
-        mn = jnp.min(v)
-        mn = jnp.where(jnp.isfinite(mn), mn, jnp.zeros((), v.dtype))
-        return v - mn, mn
-
     def back(carry, xs):
         v_next, off = carry
         stage_t, shift_t1 = xs
@@ -284,14 +286,14 @@ def solve(
         m, choice = _select(q)
         v = stage_t + m
         if normalize:
-            v, mn = split(v)
+            v, mn = _split(v)
             off = off + mn
         out = (choice.astype(pdt), v + off) if return_value else choice.astype(pdt)
         return (v, off), out
 
     v_last = stage[-1]
     if normalize:
-        vn_last, off_last = split(v_last)
+        vn_last, off_last = _split(v_last)
     else:
         vn_last, off_last = v_last, jnp.zeros((), stage.dtype)
     (v0, off0), out = jax.lax.scan(back, (vn_last, off_last), (stage[:-1], shift[1:]),
@@ -322,8 +324,8 @@ def solve_neighbour_batch(
     results, but written for the batch: the scans run over time with the design axis
     last and contiguous, ``(N, B)`` per step, and each state looks at its two neighbours
     only (stay, down, up) instead of a full (N, N) minimum. On a 2-core CPU this is
-    several times faster than the vmapped generic solver, whose per-step work on
-    ``(B, N, N)`` blocks does not vectorise (measured in benchmarks/).
+    faster than the vmapped generic solver, whose per-step work on ``(B, N, N)`` blocks
+    does not vectorise (0.49 -> 0.40 ms per design in the 2GT sweep; docs/architecture.md).
 
     Args:
         stage_cost: (B, T, N) [J], +inf = gear infeasible at that step.
@@ -352,11 +354,6 @@ def solve_neighbour_batch(
     inf_row = jnp.full((1, n_b), jnp.inf, dtype)
     pdt = _policy_dtype(n)
 
-    def split(v):
-        mn = jnp.min(v, axis=0)
-        mn = jnp.where(jnp.isfinite(mn), mn, jnp.zeros((), dtype))
-        return v - mn, mn
-
     def back(carry, xs):
         v_next, off = carry
         stage_t, up_t1, dn_t1 = xs
@@ -366,13 +363,13 @@ def solve_neighbour_batch(
         choice = jnp.where(v_next == m, idx, jnp.where(go_dn == m, idx - 1, idx + 1))
         v = stage_t + m
         if normalize:
-            v, mn = split(v)
+            v, mn = _split(v)
             off = off + mn
         return (v, off), choice.astype(pdt)
 
     v_last = st[-1]
     if normalize:
-        vn_last, off_last = split(v_last)
+        vn_last, off_last = _split(v_last)
     else:
         vn_last, off_last = v_last, jnp.zeros((n_b,), dtype)
     (v0, off0), policy = jax.lax.scan(back, (vn_last, off_last), (st[:-1], upt[1:], dnt[1:]),

@@ -18,7 +18,10 @@ fields) with two pure methods, both written for **one design** (vmap them over d
     [rad/s] of the same points (``omega_in = G_gear omega_wheel``): along a drive cycle it
     is the same for every design of a sweep, so a model may index its precomputed tables
     by it and the lookup is shared by the whole vmapped batch instead of being a gather
-    per design (on a CPU that gather was 80 % of the sweep). Models may ignore it.
+    per design (on a CPU that gather was 80 % of the operating-point time). Models may
+    ignore it; a model whose tables cover only a range of wheel speeds says so through
+    ``wheel_speed_limit()`` (``None``: any speed), which ``Problem`` checks against its
+    cycle.
 
 The sweep, the DP and the reference only ever use these two methods and the fields of
 :class:`GearboxState`, so any model (fixed efficiency, analytic, a measured loss map)
@@ -81,6 +84,10 @@ class AbstractGearbox(eqx.Module):
         omega_wheel: Float[Array, "*shape"] | None = None,
     ) -> Float[Array, "*shape"]:
         raise NotImplementedError
+
+    def wheel_speed_limit(self) -> Float[Array, ""] | None:
+        """Top wheel speed [rad/s] the model's precomputation covers; ``None``: any."""
+        return None
 
 
 class FixedEfficiencyGearbox(AbstractGearbox):

@@ -35,7 +35,7 @@ Evaluation (``evaluation``):
   one design-independent sparse matrix W (n_points x n_nodes, two non-zeros a row) and
   the lookup for a whole vmapped batch is the matrix product W @ table, which a CPU runs
   at matmul speed (measured: 5x faster than a gather per design and point, which was
-  80 % of the sweep). Called with the input speed only,
+  80 % of the operating-point time). Called with the input speed only,
   ``loss`` divides by G_e and, beyond the tabulated wheel speed, evaluates the direct
   model (efficiency maps up to omega_max). Speed powers omega^p of the mesh terms are
   G_e^p omega_wheel^p, the transcendental on the shared factor. It also fits, per gear
@@ -244,21 +244,16 @@ class AnalyticGearbox(AbstractGearbox):
         z = np.linspace(-1.0, 1.0, self.n_torque_nodes)
         pinv = jnp.asarray(np.linalg.pinv(np.vander(z, _FIT_DEGREE + 1, increasing=True)).T,
                            ge.dtype)                           # (nt, D+1)
-
-        def fit(values):                                       # log values -> poly coef
-            return jnp.log(jnp.maximum(values, 1e-30)) @ pinv
-
-        def nodes(log_lo, log_hi):
-            return 0.5 * (log_lo + log_hi)[:, None] + 0.5 * (log_hi - log_lo)[:, None] * z
-
         g_of = lambda p, t: mesh_sliding_torque_factor(p, oil_f, self.mesh, t)  # noqa: E731
         # per gear e: G_e(T) = G_pair(T) + G_fd(T gamma_e) gamma_e^-ex at the nodes, fitted
         log_hi = jnp.full((n,), 1.0) * jnp.log(self.max_motor_torque * 1.5)
         log_lo = log_hi + jnp.log(_FIT_TORQUE_SPAN)
-        x = nodes(log_lo, log_hi)                              # log pinion torque (N, nt)
-        g_pair = jax.vmap(g_of)(sel(slice(0, n)), jnp.exp(x))
-        g_fd = jax.vmap(lambda t: g_of(sel(n), t))(jnp.exp(x) * ge[:, None])
-        coef = fit(g_pair + g_fd * (ge ** (-ex))[:, None])     # (N, D+1)
+        x = 0.5 * (log_lo + log_hi)[:, None] + 0.5 * (log_hi - log_lo)[:, None] * z
+        tn = jnp.exp(x)                                        # pinion torque nodes (N, nt)
+        g_pair = jax.vmap(g_of)(sel(slice(0, n)), tn)
+        g_fd = jax.vmap(lambda t: g_of(sel(n), t))(tn * ge[:, None])
+        g = g_pair + g_fd * (ge ** (-ex))[:, None]
+        coef = jnp.log(jnp.maximum(g, 1e-30)) @ pinv           # (N, D+1)
         c_roll = jax.vmap(lambda p: mesh_rolling_coefficient(p, oil_f, self.mesh))(pairs)
         roll = c_roll[:n] + c_roll[n] * ge ** (a_t - a_w)    # (N,)
         return AnalyticTables(layout=lay, wheel_speed_max=wmax, total_ratio=g_total,
@@ -312,9 +307,7 @@ class AnalyticGearbox(AbstractGearbox):
         loss = jnp.where(moving, jnp.maximum(loss, 0.0), 0.0)
         if beyond is not None:          # beyond the tabulated speeds: the direct model
             direct = dataclasses.replace(self, evaluation="direct")
-            exact = direct._loss_at(GearboxState(state.mass_kg, state.inertia_wheel,
-                                                 state.inertia_in, state.inertia_out,
-                                                 state.actuation_energy, tab.layout),
+            exact = direct._loss_at(eqx.tree_at(lambda s: s.extras, state, tab.layout),
                                     e, omega, torque_load)
             loss = jnp.where(beyond, exact, loss)
         return loss
@@ -329,6 +322,10 @@ class AnalyticGearbox(AbstractGearbox):
         branches = [lambda s, w, t, e=e: self._loss_at(s, e, w, t) for e in range(self.n_gears)]
         return jax.lax.switch(jnp.clip(gear, 0, self.n_gears - 1), branches, state, omega_in,
                               torque_load)
+
+    def wheel_speed_limit(self):
+        """The tables' top wheel speed [rad/s] (``None`` in ``direct`` evaluation)."""
+        return self.table_wheel_speed if self.evaluation == "tables" else None
 
     def layout_of(self, ratios, final_drive) -> GearboxLayout:
         return design_gearbox(self.layout, ratios, final_drive, self.max_motor_torque)
@@ -360,15 +357,10 @@ def _interp_nodes(table, xmax, x, shared):
 
 
 def _sliding_fit(tab: AnalyticTables, j: int, log_t):
-    """G_j(T) of gear j's tables (see :func:`_fit_eval`)."""
-    return _fit_eval(tab.log_t_lo[j], tab.log_t_hi[j], tab.g_coef[j], log_t)
-
-
-def _fit_eval(lo, hi, c, log_t):
-    """G(T) = exp(poly(z)), z the scaled log T on [lo, hi] = [log T_lo, log T_hi], ``c``
-    the (D+1,) coefficients (least squares on the tabulated nodes). Below T_lo,
-    G ~ T^1.5 (the Hertzian small-load limit of mu W |u_s|); above T_hi the polynomial is
-    continued to z = 1.2."""
+    """G_j(T) = exp(poly(z)) of gear j, z the scaled log T on [log T_lo, log T_hi] (least
+    squares on the tabulated nodes). Below T_lo, G ~ T^1.5 (the Hertzian small-load limit
+    of mu W |u_s|); above T_hi the polynomial is continued to z = 1.2."""
+    lo, hi, c = tab.log_t_lo[j], tab.log_t_hi[j], tab.g_coef[j]
     z = (jnp.maximum(log_t, lo) - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
     z = jnp.minimum(z, 1.2)
     acc = jnp.zeros_like(z) + c[-1]

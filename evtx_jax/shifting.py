@@ -316,7 +316,6 @@ def neighbour_shift_costs(
     :func:`evtx_jax.dp.solve_neighbour_batch`: ``up[t, i]`` = out[t, i, i+1] (upshift
     i -> i+1 into step t) and ``down[t, i]`` = out[t, i+1, i], the same numbers."""
     omega, torque, j2 = _finite_inputs(omega_m, torque_m, j2)
-    n = omega.shape[-1]
     d0 = jnp.abs(omega[:, :-1] - omega[:, 1:])
     up = shift_energy(d0, torque[:, 1:], j1, j2[1:], actuation_energy, params)
     down = shift_energy(d0, torque[:, :-1], j1, j2[:-1], actuation_energy, params)
