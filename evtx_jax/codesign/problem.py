@@ -114,16 +114,18 @@ def _ratios(problem: Problem, teeth, dtype):
     return t[:-1] / problem.pinion_teeth, t[-1] / problem.pinion_teeth
 
 
-def _costs(problem: Problem, teeth):
-    """Everything of one design that does not depend on the gear sequence (vmappable):
-    the gearbox state, the operating points, the stage costs (n, N) and the shift costs
-    (whatever the shift-control strategy uses: ``(up, down)`` (n, N-1) each for
-    neighbouring shifts, the (n, N, N) tensor for any step)."""
+def _point_costs(problem: Problem, teeth):
+    """Everything of one design that does not depend on the gear sequence (vmappable),
+    at the cycle's distinct points (:class:`~evtx_jax.powertrain.cycles.CyclePoints`,
+    shape (m, ...); step k is at point ``problem.cycle.points.index[k]``): the gearbox
+    state, the operating points, the stage costs (m, N) and the shift costs (whatever the
+    shift-control strategy uses: ``(up, down)`` (m, N-1) each for neighbouring shifts, the
+    (m, N, N) tensor for any step)."""
     dtype = problem.cycle.v.dtype
     ratios, fd = _ratios(problem, teeth, dtype)
     state = problem.gearbox.prepare(ratios, fd)
     op = operating_points(problem.vehicle, problem.motor, problem.gearbox, state,
-                          problem.cycle, ratios, fd)
+                          problem.cycle.points, ratios, fd)
     cost = stage_costs(op, problem.cycle.dt)
     shifts = None
     if problem.n_gears > 1:
@@ -133,22 +135,34 @@ def _costs(problem: Problem, teeth):
     return state, op, cost, shifts
 
 
+def _costs(problem: Problem, teeth):
+    """:func:`_point_costs` read back per step: operating points (n, N), stage costs
+    (n, N), shift costs (n, ...)."""
+    state, op, cost, shifts = _point_costs(problem, teeth)
+    expand = lambda tree: jax.tree_util.tree_map(problem.cycle.points.expand, tree)  # noqa: E731
+    return state, expand(op), expand(cost), expand(shifts)
+
+
 def _solve_batch(problem: Problem, teeth):
-    """Costs vmapped over the designs ``teeth`` (B, N+1), then the gear DP of the batch
-    (the shift-control strategy's: with neighbouring shifts once for the whole batch,
-    otherwise the generic solver vmapped)."""
-    state, op, cost, shifts = jax.vmap(partial(_costs, problem))(teeth)
-    b, n = cost.shape[0], cost.shape[1]
+    """Point costs vmapped over the designs ``teeth`` (B, N+1), then the gear DP of the
+    batch over the cycle's steps (the shift-control strategy's: with neighbouring shifts
+    once for the whole batch, reading the point costs by step, otherwise the generic
+    solver vmapped). Returns the state, the operating points **per point** (B, m, N), the
+    gears (B, n), the shift energy per step (B, n) and the total (B,)."""
+    state, op, cost, shifts = jax.vmap(partial(_point_costs, problem))(teeth)
+    index = problem.cycle.points.index
+    b, n = cost.shape[0], index.shape[0]
     if problem.n_gears == 1:
         gears = jnp.zeros((b, n), jnp.int32)
         shift_e = jnp.zeros((b, n), cost.dtype)
-        total = jnp.sum(cost[:, :, 0], axis=1)
-        return state, op, cost, gears, shift_e, total
+        total = jnp.sum(cost[:, index, 0], axis=1)
+        return state, op, gears, shift_e, total
     control = problem.shift_control
-    sol = control.solve(cost, shifts, problem.initial_gear)
+    sol = control.solve(cost, shifts, problem.initial_gear, index=index)
     gears = sol.gears.astype(jnp.int32)
-    shift_e = jax.vmap(control.step_shift_energy)(shifts, gears)
-    return state, op, cost, gears, shift_e, sol.cost
+    expand = lambda tree: jax.tree_util.tree_map(problem.cycle.points.expand, tree)  # noqa: E731
+    shift_e = jax.vmap(lambda s, g: control.step_shift_energy(expand(s), g))(shifts, gears)
+    return state, op, gears, shift_e, sol.cost
 
 
 def _first(tree):
@@ -160,14 +174,16 @@ def _pick(x, gears):
 
 
 def _along(problem, op, gears):
-    """Motor speed, torque, P_ac and battery power along the chosen gears, shape (n,)."""
-    w = _pick(op.omega_m, gears)
-    t = _pick(op.torque_m, gears)
-    p_ac = _pick(op.p_ac, gears)
+    """Motor speed, torque, P_ac and battery power along the chosen gears, shape (n,),
+    from the per-point operating points ``op`` (m, N)."""
+    index = problem.cycle.points.index
+    w = op.omega_m[index, gears]
+    t = op.torque_m[index, gears]
+    p_ac = op.p_ac[index, gears]
     return w, t, p_ac, problem.motor.battery_power(w, t, p_ac)
 
 
-def _result(problem, state, op, cost, gears, shift_e, total) -> DesignResult:
+def _result(problem, state, op, gears, shift_e, total) -> DesignResult:
     motor = problem.motor
     dt = problem.cycle.dt
     feasible = jnp.isfinite(total)
@@ -175,6 +191,7 @@ def _result(problem, state, op, cost, gears, shift_e, total) -> DesignResult:
     shift_total = jnp.sum(shift_e)
     eta_chain = motor.battery_efficiency * motor.inverter_efficiency
     e_batt = jnp.sum(p_batt) * dt + shift_total / eta_chain
+    # extremes over the distinct points = over the steps (every point is some step's)
     t_env = motor.envelope(op.omega_m)
     margin = jnp.where(op.omega_m <= motor.max_speed, t_env - op.torque_m, -jnp.inf)
     inf = jnp.asarray(jnp.inf, total.dtype)
@@ -206,11 +223,12 @@ def evaluate_batch(problem: Problem, teeth: Real[Array, "B N1"]) -> DesignResult
 @eqx.filter_jit
 def simulate_design(problem: Problem, teeth) -> tuple[DesignResult, TimeSeries]:
     """One design with its time series along the optimal gear sequence."""
-    state, op, cost, gears, shift_e, total = _first(
+    state, op_points, gears, shift_e, total = _first(
         _solve_batch(problem, jnp.asarray(teeth)[None]))
-    res = _result(problem, state, op, cost, gears, shift_e, total)
-    w, t, p_ac, p_batt = _along(problem, op, gears)
+    res = _result(problem, state, op_points, gears, shift_e, total)
+    w, t, p_ac, p_batt = _along(problem, op_points, gears)
     cyc = problem.cycle
+    op = jax.tree_util.tree_map(cyc.points.expand, op_points)     # per step (n, N)
     ts = TimeSeries(time=cyc.time, speed=cyc.v, accel=cyc.a, p_req=op.p_req, gear=gears,
                     omega_m=w, torque_m=t, p_gb_loss=_pick(op.p_gb_loss, gears),
                     p_inertia=_pick(op.p_inertia, gears), p_ac=p_ac, p_batt=p_batt,

@@ -307,12 +307,13 @@ def solve(
 
 @eqx.filter_jit
 def solve_neighbour_batch(
-    stage_cost: Float[ArrayLike, "B T N"],
-    up: Float[ArrayLike, "B T Nm1"],
-    down: Float[ArrayLike, "B T Nm1"],
+    stage_cost: Float[ArrayLike, "B M N"],
+    up: Float[ArrayLike, "B M Nm1"],
+    down: Float[ArrayLike, "B M Nm1"],
     initial_gear: Optional[int] = 0,
     *,
     normalize: Optional[bool] = None,
+    index: Optional[Int[ArrayLike, " T"]] = None,
 ) -> DPSolution:
     """:func:`solve` for a batch of designs when only neighbouring shifts are allowed.
 
@@ -329,6 +330,12 @@ def solve_neighbour_batch(
         up: ``up[b, t, i]`` cost of the upshift i -> i+1 into step t, (B, T, N-1).
         down: ``down[b, t, i]`` cost of the downshift i+1 -> i into step t, (B, T, N-1).
         initial_gear: static 0-based gear at t = 0, or ``None`` (free: lowest minimiser).
+        index: ``None`` (the costs are per step, M = T) or the point of each step (T,)
+            int: then ``stage_cost``, ``up`` and ``down`` are given per distinct point,
+            (B, M, ...), and step t costs ``stage_cost[:, index[t]]`` (the cycle's
+            :class:`~evtx_jax.powertrain.cycles.CyclePoints`). The scan reads each step's
+            row of the point costs: the same numbers as expanding them first, without the
+            (B, T, N) copies.
 
     Returns:
         :class:`DPSolution` with a leading batch axis (``value`` is not returned).
@@ -340,20 +347,26 @@ def solve_neighbour_batch(
     inf = jnp.asarray(jnp.inf, dtype)
     clean = lambda x: jnp.where(jnp.isnan(x), inf, x.astype(dtype))  # noqa: E731
     stage, up, down = clean(stage), clean(up), clean(down)
-    n_b, n_t, n = stage.shape
-    if up.shape != (n_b, n_t, n - 1) or down.shape != (n_b, n_t, n - 1):
-        raise ValueError(f"up and down must be {(n_b, n_t, n - 1)}, got {up.shape}, {down.shape}")
+    n_b, n_m, n = stage.shape
+    if up.shape != (n_b, n_m, n - 1) or down.shape != (n_b, n_m, n - 1):
+        raise ValueError(f"up and down must be {(n_b, n_m, n - 1)}, got {up.shape}, {down.shape}")
+    if index is None:
+        index = jnp.arange(n_m, dtype=jnp.int32)
+    index = jnp.asarray(index, jnp.int32)
     if normalize is None:
         normalize = jnp.dtype(dtype).itemsize < 8
-    # time-major, design axis last: (T, N, B)
+    # point-major, design axis last: (M, N, B); the scan reads the row of each step
     st, upt, dnt = (jnp.transpose(x, (1, 2, 0)) for x in (stage, up, down))
+    pdt = _policy_dtype(n)
+    row = lambda x, i: jax.lax.dynamic_index_in_dim(x, i, axis=0, keepdims=False)  # noqa: E731
+
     idx = jnp.arange(n, dtype=jnp.int32)[:, None]
     inf_row = jnp.full((1, n_b), jnp.inf, dtype)
-    pdt = _policy_dtype(n)
 
     def back(carry, xs):
         v_next, off = carry
-        stage_t, up_t1, dn_t1 = xs
+        i_t, i_t1 = xs
+        stage_t, up_t1, dn_t1 = row(st, i_t), row(upt, i_t1), row(dnt, i_t1)
         go_up = jnp.concatenate([up_t1 + v_next[1:], inf_row], axis=0)      # i -> i+1
         go_dn = jnp.concatenate([inf_row, dn_t1 + v_next[:-1]], axis=0)     # i -> i-1
         m = jnp.minimum(v_next, jnp.minimum(go_dn, go_up))
@@ -364,12 +377,12 @@ def solve_neighbour_batch(
             off = off + mn
         return (v, off), choice.astype(pdt)
 
-    v_last = st[-1]
+    v_last = row(st, index[-1])
     if normalize:
         vn_last, off_last = _split(v_last)
     else:
         vn_last, off_last = v_last, jnp.zeros((n_b,), dtype)
-    (v0, off0), policy = jax.lax.scan(back, (vn_last, off_last), (st[:-1], upt[1:], dnt[1:]),
+    (v0, off0), policy = jax.lax.scan(back, (vn_last, off_last), (index[:-1], index[1:]),
                                       reverse=True)                    # policy (T-1, N, B)
     if initial_gear is None:
         g0 = jnp.argmin(v0, axis=0).astype(jnp.int32)

@@ -40,8 +40,11 @@ class ShiftControl(eqx.Module):
     def shift_costs(self, omega_m, torque_m, j1, j2, actuation_energy, params):
         raise NotImplementedError
 
-    def solve(self, stage_cost: Float[Array, "B T N"], shifts,
-              initial_gear: int | None) -> dp.DPSolution:
+    def solve(self, stage_cost: Float[Array, "B M N"], shifts, initial_gear: int | None,
+              index: Int[Array, " T"] | None = None) -> dp.DPSolution:
+        """The optimal gear sequences of a batch. With ``index`` (T,), the costs are given
+        per distinct point (M of them) and step t costs ``stage_cost[:, index[t]]``;
+        without it, per step (M = T)."""
         raise NotImplementedError
 
     def step_shift_energy(self, shifts, gears: Int[Array, " T"]) -> Float[Array, " T"]:
@@ -57,9 +60,10 @@ class NeighbourShifts(ShiftControl):
         return shifting.neighbour_shift_costs(omega_m, torque_m, j1, j2, actuation_energy,
                                               params)
 
-    def solve(self, stage_cost, shifts, initial_gear):
+    def solve(self, stage_cost, shifts, initial_gear, index=None):
         up, down = shifts
-        return dp.solve_neighbour_batch(stage_cost, up, down, initial_gear=initial_gear)
+        return dp.solve_neighbour_batch(stage_cost, up, down, initial_gear=initial_gear,
+                                        index=index)
 
     def step_shift_energy(self, shifts, gears):
         up, down = shifts
@@ -87,7 +91,9 @@ class AnyShifts(ShiftControl):
         return shifting.shift_cost_matrix(omega_m, torque_m, j1, j2, actuation_energy, params,
                                           max_step=self.max_step)
 
-    def solve(self, stage_cost, shifts, initial_gear):
+    def solve(self, stage_cost, shifts, initial_gear, index=None):
+        if index is not None:                       # per point -> per step
+            stage_cost, shifts = stage_cost[:, index], shifts[:, index]
         return jax.vmap(lambda c, s: dp.solve(c, s, initial_gear=initial_gear))(stage_cost, shifts)
 
     def step_shift_energy(self, shifts, gears):

@@ -314,10 +314,20 @@ class AnalyticGearbox(AbstractGearbox):
         (G_e(T) omega^ex, [C_e F(T) + C_fd gamma_e^-a_w F(T gamma_e)] omega^a_w), both
         pairs' sliding folded into G_e; F = rolling_torque_factor (floored, continuous)."""
         ex = sliding_speed_exponent(self.mesh)
-        _, a_w = rolling_exponents(self.mesh)
+        a_t, a_w = rolling_exponents(self.mesh)
         g_e = tab.layout.ratios[e]
-        roll = (tab.roll_coef[e, 0] * rolling_torque_factor(self.mesh, t_abs)
-                + tab.roll_coef[e, 1] * rolling_torque_factor(self.mesh, t_abs * g_e))
+        if a_t == 0.0:
+            roll = (tab.roll_coef[e, 0] * rolling_torque_factor(self.mesh, t_abs)
+                    + tab.roll_coef[e, 1] * rolling_torque_factor(self.mesh, t_abs * g_e))
+        else:
+            # max(|T|, T_0)^a_T = exp(a_T max(log|T|, log T_0)) on the shared log|T| (one exp
+            # per pair instead of a pow; log|T| = -inf at T = 0, log 0 = -inf when T_0 = 0)
+            pos = t_abs > 0
+            log_ta = jnp.where(pos, log_t, -jnp.inf)
+            log_t0 = jnp.log(jnp.asarray(self.mesh.rolling_torque_floor, log_t.dtype))
+            roll = (tab.roll_coef[e, 0] * jnp.exp(a_t * jnp.maximum(log_ta, log_t0))
+                    + tab.roll_coef[e, 1] * jnp.exp(a_t * jnp.maximum(log_ta + jnp.log(g_e),
+                                                                       log_t0)))
         return _sliding_fit(tab, e, log_t) * speed_pow(ex), roll * speed_pow(a_w)
 
     # ---------------------------------------------------------------- interface

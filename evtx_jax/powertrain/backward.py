@@ -26,7 +26,7 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float
 
-from evtx_jax.powertrain.cycles import Cycle
+from evtx_jax.powertrain.cycles import Cycle, CyclePoints
 from evtx_jax.gearbox.base import AbstractGearbox, GearboxState
 from evtx_jax.powertrain.motor import Motor
 from evtx_jax.powertrain.vehicle import Vehicle, road_load_power, wheel_inertia
@@ -50,9 +50,10 @@ class OperatingPoints(eqx.Module):
 
 
 def operating_points(vehicle: Vehicle, motor: Motor, gearbox: AbstractGearbox,
-                     state: GearboxState, cycle: Cycle, ratios: Float[Array, " N"],
+                     state: GearboxState, cycle: Cycle | CyclePoints, ratios: Float[Array, " N"],
                      final_drive: Float[Array, ""]) -> OperatingPoints:
-    """Operating points of one design in every gear along the cycle."""
+    """Operating points of one design in every gear along the cycle (or at the cycle's
+    distinct points: only ``cycle.v``, ``cycle.a`` and ``cycle.grade`` are read)."""
     v, a, grade = cycle.v, cycle.a, cycle.grade
     dtype = v.dtype
     ratios = jnp.asarray(ratios, dtype)

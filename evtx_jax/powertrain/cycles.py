@@ -22,13 +22,14 @@ from importlib import resources
 from pathlib import Path
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, Float
+from jaxtyping import Array, Float, Int
 
 from evtx_jax.units import KMH_TO_MS
 
-__all__ = ["Cycle", "CycleError", "load_cycle", "packaged_cycles", "cycle_from_arrays",
+__all__ = ["Cycle", "CyclePoints", "distinct_points", "CycleError", "load_cycle", "packaged_cycles", "cycle_from_arrays",
            "PACKAGED_CYCLES"]
 
 PACKAGED_CYCLES = {
@@ -55,6 +56,53 @@ class CycleError(ValueError):
     """A malformed drive-cycle file or array; the message names the file, line, value."""
 
 
+class CyclePoints(eqx.Module):
+    """The distinct operating conditions of a cycle: step k is at point ``index[k]``.
+
+    Everything the backward model computes for a step is a function of (v, a, grade) and
+    of the design, so a design's operating points, stage costs and shift costs are computed
+    once per distinct point and read back per step (``x[index]``). On the CADC 3,143 steps
+    have 2,279 distinct (v, a, grade); all 331 standstill steps are one point.
+
+    Attributes:
+        v, a, grade: the distinct points [m/s, m/s^2, rad], shape ``(m,)``.
+        index: the point of each step, int32, shape ``(n,)`` (``v == points.v[index]``
+            exactly, and the same for a and grade).
+    """
+
+    v: Float[Array, " m"]
+    a: Float[Array, " m"]
+    grade: Float[Array, " m"]
+    index: Int[Array, " n"]
+
+    @property
+    def n_points(self) -> int:
+        return int(self.v.shape[0])
+
+    def expand(self, x):
+        """Per-point values ``x`` (m, ...) as per-step values (n, ...)."""
+        return x[self.index]
+
+
+def distinct_points(v, a, grade) -> CyclePoints:
+    """The :class:`CyclePoints` of steps (v, a, grade) (each shape (n,)): the distinct
+    triples by exact equality, in sorted order. Traced inputs (no concrete values) give the
+    identity (every step its own point)."""
+    try:
+        vv, aa, gg = (np.asarray(x) for x in (v, a, grade))
+    except (TypeError, jax.errors.ConcretizationTypeError, jax.errors.TracerArrayConversionError):
+        n = jnp.shape(v)[0]
+        return CyclePoints(v=v, a=a, grade=grade, index=jnp.arange(n, dtype=jnp.int32))
+    if vv.ndim != 1 or vv.size == 0:
+        return CyclePoints(v=v, a=a, grade=grade,
+                           index=jnp.arange(vv.shape[0] if vv.ndim else 0, dtype=jnp.int32))
+    _, first, inverse = np.unique(np.stack([vv, aa, gg], axis=1), axis=0, return_index=True,
+                                  return_inverse=True)
+    take = lambda x, xx: jnp.asarray(xx[first], dtype=jnp.result_type(x))  # noqa: E731
+    return CyclePoints(v=take(v, vv), a=take(a, aa), grade=take(grade, gg),
+                       index=jnp.asarray(np.ravel(inverse), jnp.int32))
+
+
 class Cycle(eqx.Module):
     """A discretised drive cycle: ``n`` steps of length ``dt``.
 
@@ -66,6 +114,9 @@ class Cycle(eqx.Module):
         grade: road inclination beta [rad], shape ``(n,)``.
         time: start time of each step [s], shape ``(n,)``.
         speed_samples: the raw speed samples [m/s], shape ``(n+1,)``.
+        points: the distinct (v, a, grade) of the steps (:class:`CyclePoints`), derived
+            from v, a and grade when the cycle is built (build a new ``Cycle`` to change
+            them; ``eqx.tree_at`` on ``v`` would leave the points behind).
     """
 
     name: str = eqx.field(static=True)
@@ -75,6 +126,15 @@ class Cycle(eqx.Module):
     grade: Float[Array, " n"]
     time: Float[Array, " n"]
     speed_samples: Float[Array, " n1"]
+    points: CyclePoints
+
+    def __init__(self, name, dt, v, a, grade, time, speed_samples, points=None):
+        self.name = name
+        self.dt = dt
+        self.v, self.a, self.grade = v, a, grade
+        self.time = time
+        self.speed_samples = speed_samples
+        self.points = distinct_points(v, a, grade) if points is None else points
 
     @property
     def n_steps(self) -> int:

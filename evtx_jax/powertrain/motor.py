@@ -41,6 +41,7 @@ from __future__ import annotations
 from importlib import resources
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
@@ -68,12 +69,18 @@ def bilinear_uniform(table, x0, dx, y0, dy, x, y):
     """
     nx, ny = table.shape
     ix, iy, tx, ty = _cells(nx, ny, x0, dx, y0, dy, x, y)
-    # four scalar gathers from the flat table (indices are clamped in range): on a CPU
-    # XLA vectorises these, ~4x faster than one gather of a packed 4-corner row (measured)
-    flat = table.reshape(-1)
+    # Two scalar gathers of complex numbers from the flat table (indices clamped in
+    # range): node (i, j) holds M[i, j] + 1j M[i, j+1], so each gather brings two corners.
+    # On a CPU XLA vectorises scalar gathers (a packed 4-corner row gather was ~4x
+    # slower); it also recomputes the index arithmetic inside each gather's fusion, so
+    # two gathers cost about half of four (measured, docs/architecture.md).
+    pair = jnp.concatenate([table[:, 1:], table[:, -1:]], axis=1)
+    ctype = jnp.result_type(table.dtype, jnp.complex64)
+    flat = jax.lax.complex(table, pair).astype(ctype).reshape(-1)
     k = ix * ny + iy
     get = lambda j: flat.at[j].get(mode="promise_in_bounds")  # noqa: E731
-    q00, q10, q01, q11 = get(k), get(k + ny), get(k + 1), get(k + ny + 1)
+    c0, c1 = get(k), get(k + ny)
+    q00, q01, q10, q11 = jnp.real(c0), jnp.imag(c0), jnp.real(c1), jnp.imag(c1)
     return (q00 * (1 - tx) * (1 - ty) + q10 * tx * (1 - ty)
             + q01 * (1 - tx) * ty + q11 * tx * ty)
 
