@@ -17,9 +17,11 @@ device's.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
 import time
+from collections import OrderedDict
 from pathlib import Path
 
 import equinox as eqx
@@ -61,9 +63,48 @@ def enable_compile_cache(enabled: bool = True, cache_dir: str | Path | None = No
     return d
 
 
-@eqx.filter_jit
+_KERNELS: "OrderedDict[tuple, object]" = OrderedDict()
+_MAX_KERNELS = 8
+
+
+def _cycle_key(cycle) -> tuple:
+    """A key that changes with anything of the cycle (name, step, every array's bytes)."""
+    h = hashlib.sha1()
+    for leaf in jax.tree_util.tree_leaves(cycle):
+        a = np.asarray(leaf)
+        h.update(str((a.dtype, a.shape)).encode())
+        h.update(np.ascontiguousarray(a).tobytes())
+    return (cycle.name, cycle.dt, h.hexdigest())
+
+
+def _kernel(cycle):
+    """The compiled chunk evaluation for one drive cycle.
+
+    The cycle is a compile-time constant of the kernel (everything else of the problem is
+    traced): XLA then folds the design-independent parts of the backward model (road-load
+    terms, the wheel-speed interpolation weights of the gearbox tables, the step -> point
+    index of the DP) into constants, which made a 2GT chunk ~18 % faster than with the cycle
+    traced (benchmarks/README.md). New vehicle, motor or gearbox values of the same
+    structure reuse the kernel; a new cycle gets its own (a few are kept)."""
+    key = _cycle_key(cycle)
+    fn = _KERNELS.get(key)
+    if fn is None:
+        @eqx.filter_jit
+        def fn(rest: Problem, teeth: Int[Array, "c N1"]) -> DesignResult:
+            problem = eqx.tree_at(lambda p: p.cycle, rest, cycle, is_leaf=lambda x: x is None)
+            return evaluate_batch(problem, teeth)
+        _KERNELS[key] = fn
+        while len(_KERNELS) > _MAX_KERNELS:
+            _KERNELS.popitem(last=False)
+    else:
+        _KERNELS.move_to_end(key)
+    return fn
+
+
 def _evaluate_chunk(problem: Problem, teeth: Int[Array, "c N1"]) -> DesignResult:
-    return evaluate_batch(problem, teeth)
+    """``evaluate_batch(problem, teeth)`` through the cycle's compiled kernel."""
+    rest = eqx.tree_at(lambda p: p.cycle, problem, None)
+    return _kernel(problem.cycle)(rest, teeth)
 
 
 def design_sharding() -> NamedSharding | None:
