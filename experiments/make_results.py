@@ -285,6 +285,42 @@ def section_table3(out: Path, lines: list[str], table=None, baseline="fgt_baseli
     return runs
 
 
+def section_preset_targets(out: Path, runs: dict, lines: list[str]) -> None:
+    """Issue 15's targets on the paper's problem, read from the ``+preset=paper`` runs."""
+    T = out / "table3"
+    base, fgt, two = runs.get("pp_fgt_baseline"), runs.get("pp_fgt"), runs.get("pp_2gt")
+    pd2 = load(T / "pp_design_2gt")
+    items = []
+    if base:
+        e = base["best"]["energy_kwh"]
+        d = pct(e, PAPER["baseline"]["energy"])
+        items.append(f"baseline E_ac {e:.4f} kWh, {f(d, 2, True)} % against 8.48 (target 3 %: "
+                     f"{'met' if abs(d) <= 3 else 'missed'})")
+    if fgt:
+        n = fgt["n_feasible"]
+        d = pct(n, PAPER_FEASIBLE["fgt"])
+        items.append(f"FGT feasible {n:,} against {PAPER_FEASIBLE['fgt']:,} ({f(d, 2, True)} %, "
+                     f"target 3 %: {'met' if abs(d) <= 3 else 'missed'})")
+    if two:
+        n = two["n_feasible"]
+        d = pct(n, PAPER_FEASIBLE["2gt"])
+        items.append(f"2GT feasible {n:,} (static rule: {two.get('n_static_feasible', 0):,}) "
+                     f"against {PAPER_FEASIBLE['2gt']:,} ({f(d, 2, True)} %, target 1 %: "
+                     f"{'met' if abs(d) <= 1 else 'missed'})")
+    if two and pd2:
+        e_p, e_o = pd2["best"]["energy_kwh"], two["best"]["energy_kwh"]
+        d = pct(e_p, e_o)
+        b = two["best"]["teeth"]
+        items.append(f"the paper's 2GT design 48/17, 20/17, fd 44/17 costs {e_p:.4f} kWh in our "
+                     f"model, {f(d, 2, True)} % against our 2GT optimum "
+                     f"{design_str(b['gears'], b['final_drive'], b['pinion'])} ({e_o:.4f} kWh; "
+                     f"target 0.3 %: {'met' if abs(d) <= 0.3 else 'missed'})")
+    if not items:
+        return
+    lines += ["Against issue 15's targets: " + "; ".join(items) + ". A missed target is "
+              "discussed with its cause in docs/models.md (section 13).", ""]
+
+
 def section_counts_and_savings(out: Path, runs: dict, lines: list[str]) -> None:
     T = out / "table3"
     lines += ["### Feasible designs, savings, gradeability", ""]
@@ -641,6 +677,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out-root", default=str(ROOT / "experiments" / "out"))
     ap.add_argument("--docs", default=str(ROOT / "docs"))
+    ap.add_argument("--run-3gt", default=str(ROOT / "runs" / "3gt_full"),
+                    help="the sharded full-resolution 3GT run (benchmarks/run_3gt_full_shards.sh)")
     ap.add_argument("--only", choices=["nspeed"], default=None,
                     help="rewrite only this section of the existing results.md")
     ap.add_argument("--section", choices=["missions"], default=None,
@@ -671,13 +709,14 @@ def main(argv=None) -> int:
         "```bash", "bash experiments/run_all.sh           # every run, then this document",
         "python experiments/make_results.py    # only this document, from the runs present",
         "```", ""]
-    section_table3(out, lines, TABLE3_PRESET_RUNS, "pp_fgt_baseline",
+    pp_runs = section_table3(out, lines, TABLE3_PRESET_RUNS, "pp_fgt_baseline",
                    "## Paper Table 3 on the paper's problem (`+preset=paper`)",
                    "The CADC with the 150 km/h motorway, the launch rule with a_launch = 10 km/h/s "
                    "(355 FGT, 65,541 2GT static designs: docs/design-space.md) and the motor map "
                    "read as motor + inverter loss, as the evidence says the paper did "
                    "(docs/models.md, \"Paper discrepancies\"). The older rows on our CADC "
                    "(Motorway 130) follow.")
+    section_preset_targets(out, pp_runs, lines)
     runs = section_table3(out, lines, heading="## Paper Table 3 on our CADC (Motorway 130, defaults)")
     section_counts_and_savings(out, runs, lines)
     section_paper_designs(out, runs, lines)
@@ -686,12 +725,89 @@ def main(argv=None) -> int:
     section_studies(out, figdir, lines)
     section_nspeed(out, figdir, lines)
     section_figures(out, figdir, lines)
+    section_3gt_full(Path(a.run_3gt), lines)
     section_missions(out, figdir, lines)
     text = "\n".join(lines)
     text = text.replace("\n".join(DEVIATIONS_MARKER), deviations(out, runs))
     (docs / "results.md").write_text(text.rstrip() + "\n")
     print(f"wrote {docs / 'results.md'} and {len(list(figdir.glob('*.png')))} figure(s) in {figdir}")
     return 0
+
+
+# ---------------------------------------------------------------- issue 13: the full 3GT grid
+def _time_v(path: Path) -> dict:
+    """Peak RSS [kB], wall [s], user and system CPU [s] from a ``/usr/bin/time -v`` log."""
+    out = {}
+    if not path.is_file():
+        return out
+    for line in path.read_text(errors="replace").splitlines():
+        line = line.strip()
+        if line.startswith("Maximum resident set size (kbytes):"):
+            out["rss_kb"] = int(line.rsplit(":", 1)[1])
+        elif line.startswith("Elapsed (wall clock) time"):
+            t = line.rsplit(" ", 1)[1].split(":")
+            out["wall_s"] = sum(float(x) * 60 ** i for i, x in enumerate(reversed(t)))
+        elif line.startswith("User time (seconds):"):
+            out["user_s"] = float(line.rsplit(":", 1)[1])
+        elif line.startswith("System time (seconds):"):
+            out["sys_s"] = float(line.rsplit(":", 1)[1])
+    return out
+
+
+def section_3gt_full(run: Path, lines: list[str]) -> None:
+    """The full-resolution 3GT grid swept as shards (benchmarks/run_3gt_full_shards.sh)."""
+    lines += ["## Full-resolution 3GT sweep through shards (issue #13)", "",
+              "The full three-gear grid (teeth step 1, ratios in [1, 5], N_t = 17, CADC, analytic "
+              "gearbox, `constraints=paper`, float32) as shards run one after the other on the "
+              "2-core development VM, then merged (`bash benchmarks/run_3gt_full_shards.sh "
+              "runs/3gt_full 4`; peak RSS and times by `/usr/bin/time -v`):", ""]
+    shard_dirs = sorted((run / "shards").glob("*/"), key=lambda d: int(d.name)) \
+        if (run / "shards").is_dir() else []
+    merged = load(run / "merged")
+    if not shard_dirs:
+        lines += [f"Not run here (no `{run}`).", ""]
+        return
+    rows = ["| shard | designs | feasible | evaluation | designs/s | process wall | peak RSS |",
+            "|---|---|---|---|---|---|---|"]
+    tot_eval = tot_n = 0.0
+    max_rss = 0
+    for d in shard_dirs:
+        s = load(d)
+        tv = _time_v(run / f"shard_{d.name}.err")
+        if s is None:
+            rows.append(f"| {d.name} | not finished | | | | | |")
+            continue
+        ev = float(s["timing_s"]["evaluate"])
+        tot_eval += ev
+        tot_n += s["n_evaluated"]
+        max_rss = max(max_rss, tv.get("rss_kb", 0))
+        rows.append(f"| {d.name} | {s['n_evaluated']:,} | {s['n_feasible']:,} | {ev:,.0f} s | "
+                    f"{s['n_evaluated'] / ev:,.0f} | {tv.get('wall_s', float('nan')):,.0f} s | "
+                    f"{tv.get('rss_kb', 0) / 1024:,.0f} MiB |")
+    lines += rows + [""]
+    if merged is None:
+        lines += ["The merge has not run (not every shard is finished): the grid's optimum is not "
+                  "known yet.", ""]
+        return
+    b = merged["best"]
+    t = b["teeth"]
+    tm = _time_v(run / "merge.err")
+    lines += ["| figure | value |", "|---|---|",
+              f"| candidates | {merged['n_candidates']:,} |",
+              f"| pass top speed and gradeability | {merged['n_static_feasible']:,} |",
+              f"| pass the lossless prefilter (evaluated) | {merged['n_evaluated']:,} |",
+              f"| feasible on the cycle | {merged['n_feasible']:,} |",
+              f"| optimum | {'/'.join(str(g) for g in t['gears'])} over {t['pinion']}, final drive "
+              f"{t['final_drive']}/{t['pinion']} (ratios "
+              f"{', '.join(f'{r:.3f}' for r in b['ratios']['gears'])}; "
+              f"{b['ratios']['final_drive']:.3f}) |",
+              f"| E_ac | {b['energy_kwh']:.4f} kWh ({b['battery_wh_per_km']:.1f} Wh/km at the "
+              f"battery, {b['n_shifts']} shifts, gearbox {b['gearbox_mass_kg']:.1f} kg) |",
+              f"| evaluation, all shards | {tot_eval:,.0f} s for {tot_n:,.0f} designs = "
+              f"{tot_n / tot_eval:,.0f} designs/s, {1e3 * tot_eval / tot_n:.2f} ms per design |",
+              f"| peak RSS | {max_rss / 1024:,.0f} MiB of a shard; merge "
+              f"{tm.get('rss_kb', 0) / 1024:,.0f} MiB, {tm.get('wall_s', float('nan')):,.0f} s |",
+              ""]
 
 
 # ---------------------------------------------------------------- issue 12: the optimizer

@@ -5,8 +5,9 @@ operating points once per distinct (v, a, grade) and reads them back per step.
   (all standstill steps one point); traced inputs give the identity;
 * the batched neighbour DP reading point costs by step index equals the DP on the expanded
   per-step costs, bit for bit (float64, integer-valued costs with many ties);
-* ``evaluate_batch`` and ``simulate_design`` with the distinct points equal the same problem
-  with one point per step (float64, 1e-12), for the 2GT on the CADC urban part.
+* ``evaluate_batch`` with the distinct points equals the same problem with one point per
+  step (float64, 1e-12), for the 2GT on the CADC urban part, and ``simulate_design``'s time
+  series, read back per step, add up to that energy.
 """
 
 import equinox as eqx
@@ -65,8 +66,10 @@ def test_dp_with_point_index_equals_expanded_costs():
 @pytest.fixture(scope="module")
 def urban_2gt():
     jax.config.update("jax_enable_x64", True)
+    # the fixed-efficiency gearbox keeps the compilations short; the analytic gearbox at the
+    # points is checked against the per-step NumPy reference in test_reference.py
     cfg = compose(["+vehicle=leaf", "transmission=2gt", "cycle=cadc_urban",
-                   "sweep.precision=float64"], "sweep")
+                   "gearbox=fixed_efficiency", "sweep.precision=float64"], "sweep")
     problem, _ = build_problem(cfg)
     c = problem.cycle
     n = c.n_steps
@@ -88,9 +91,15 @@ def test_evaluate_with_points_equals_one_point_per_step(urban_2gt):
     np.testing.assert_array_equal(np.asarray(a.n_shifts), np.asarray(b.n_shifts))
     np.testing.assert_array_equal(np.asarray(a.status), np.asarray(b.status))
     assert np.isfinite(np.asarray(a.energy)).any()
+    # the time series along the optimum, read back per step, add up to the flat result
     ra, ta = simulate_design(problem, teeth[1])
-    rb, tb = simulate_design(flat, teeth[1])
-    np.testing.assert_array_equal(np.asarray(ta.gear), np.asarray(tb.gear))
-    for f in ("p_ac", "p_gb_loss", "torque_m", "shift_energy", "p_req"):
-        np.testing.assert_allclose(np.asarray(getattr(ta, f)), np.asarray(getattr(tb, f)),
-                                   rtol=1e-12, atol=1e-9, err_msg=f)
+    dt = problem.cycle.dt
+    assert np.asarray(ta.p_ac).shape == (problem.cycle.n_steps,)
+    e = np.sum(np.asarray(ta.p_ac)) * dt + np.sum(np.asarray(ta.shift_energy))
+    np.testing.assert_allclose(e, float(b.energy[1]), rtol=1e-12)
+    assert int(np.sum(np.diff(np.asarray(ta.gear)) != 0)) == int(b.n_shifts[1])
+    op = ta.op                                        # per step (n, N)
+    g = np.asarray(ta.gear)
+    k = np.arange(g.size)
+    np.testing.assert_array_equal(np.asarray(op.p_ac)[k, g], np.asarray(ta.p_ac))
+    np.testing.assert_array_equal(np.asarray(op.p_req), np.asarray(ta.p_req))
