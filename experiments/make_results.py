@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+RUN_3GT = ROOT / "runs" / "3gt_full"     # --run-3gt: the sharded full-resolution 3GT run
 sys.path.insert(0, str(ROOT))
 
 # ---------------------------------------------------------------- the paper's numbers
@@ -685,6 +686,8 @@ def main(argv=None) -> int:
                     help="regenerate only this section of the existing docs/results.md")
     a = ap.parse_args(argv)
     out, docs = Path(a.out_root), Path(a.docs)
+    global RUN_3GT
+    RUN_3GT = Path(a.run_3gt)
     if a.only == "nspeed":
         update_section(docs, out)
         return 0
@@ -725,7 +728,7 @@ def main(argv=None) -> int:
     section_studies(out, figdir, lines)
     section_nspeed(out, figdir, lines)
     section_figures(out, figdir, lines)
-    section_3gt_full(Path(a.run_3gt), lines)
+    section_3gt_full(RUN_3GT, lines)
     section_missions(out, figdir, lines)
     text = "\n".join(lines)
     text = text.replace("\n".join(DEVIATIONS_MARKER), deviations(out, runs))
@@ -760,7 +763,9 @@ def section_3gt_full(run: Path, lines: list[str]) -> None:
               "The full three-gear grid (teeth step 1, ratios in [1, 5], N_t = 17, CADC, analytic "
               "gearbox, `constraints=paper`, float32) as shards run one after the other on the "
               "2-core development VM, then merged (`bash benchmarks/run_3gt_full_shards.sh "
-              "runs/3gt_full 4`; peak RSS and times by `/usr/bin/time -v`):", ""]
+              "runs/3gt_full 4`; peak RSS and times by `/usr/bin/time -v`). The times are the "
+              "machine's as it was: other jobs may have shared its two cores with a shard (the "
+              "note of the run says which); benchmarks/README.md has quiet-machine figures.", ""]
     shard_dirs = sorted((run / "shards").glob("*/"), key=lambda d: int(d.name)) \
         if (run / "shards").is_dir() else []
     merged = load(run / "merged")
@@ -837,9 +842,10 @@ def section_nspeed(out: Path, figdir: Path, lines: list[str]) -> None:
               "optax on the relaxed E_ac (envelope theorem through the DP), then exact "
               "evaluation of the integer neighbourhood. Runs: `bash experiments/nspeed.sh`; "
               "design evaluations count a gradient evaluation as one and include the "
-              "coarse sweep of the starts and the rounding. The 3GT and 4GT optimizer rows are "
-              "compared with the coarse exhaustive 3GT sweep (their grid has millions of "
-              "designs and is not swept).", "",
+              "coarse sweep of the starts and the rounding. The 3GT optimizer row is compared with "
+              "the coarse exhaustive 3GT sweep and, where it has been run, with the exhaustive "
+              "sweep of its own full grid through shards (issue 13; 2.7 million designs); the "
+              "4GT grid is not swept.", "",
               "| run | grid | design (teeth) | ratios | E_ac [kWh] | vs exhaustive [%] | "
               "design evaluations | of the sweep's [%] |", "|---|---|---|---|---:|---:|---:|---:|"]
     best_per_n: dict = {}
@@ -861,6 +867,22 @@ def section_nspeed(out: Path, figdir: Path, lines: list[str]) -> None:
         n = len(g)
         if n not in best_per_n or e < best_per_n[n][0]:
             best_per_n[n] = (e, label)
+    full3 = load(RUN_3GT / "merged")
+    if full3 is not None:           # the full 3GT grid, swept through shards (issue 13)
+        b = full3["best"]
+        nt = b["teeth"]["pinion"]
+        g, fd = b["teeth"]["gears"], b["teeth"]["final_drive"]
+        e = b["energy_kwh"]
+        o3 = load(d / "opt_3gt")
+        gap = pct(_nspeed_best(o3)["energy_kwh"], e) if o3 else None
+        lines.append(f"| 3GT, exhaustive sweep through 4 shards (`{RUN_3GT.name}`) | full (step 1, "
+                     f"[1, 5]) | {design_str(g, fd, nt)} | {ratio_str(g, fd, nt)} | {e:.4f} | - | "
+                     f"{full3['n_evaluated']:,} | 100 |")
+        if gap is not None:
+            lines += ["", f"The 3GT optimizer's design is {f(gap, 4, True)} % from the optimum "
+                      "of the full 3GT grid (the same grid, swept exhaustively)."]
+        if 3 not in best_per_n or e < best_per_n[3][0]:
+            best_per_n[3] = (e, "3GT full sweep")
     lines += ["", "Saving per added gear (best design found for each N, any of the rows above):", "",
               "| gears | E_ac [kWh] | vs one gear less [%] | vs FGT [%] |", "|---:|---:|---:|---:|"]
     ns = sorted(best_per_n)
