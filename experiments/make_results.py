@@ -728,7 +728,7 @@ def main(argv=None) -> int:
     section_studies(out, figdir, lines)
     section_nspeed(out, figdir, lines)
     section_figures(out, figdir, lines)
-    section_3gt_full(RUN_3GT, lines)
+    section_3gt_full(RUN_3GT, lines, out)
     section_missions(out, figdir, lines)
     text = "\n".join(lines)
     text = text.replace("\n".join(DEVIATIONS_MARKER), deviations(out, runs))
@@ -757,7 +757,7 @@ def _time_v(path: Path) -> dict:
     return out
 
 
-def section_3gt_full(run: Path, lines: list[str]) -> None:
+def section_3gt_full(run: Path, lines: list[str], out: Path | None = None) -> None:
     """The full-resolution 3GT grid swept as shards (benchmarks/run_3gt_full_shards.sh)."""
     lines += ["## Full-resolution 3GT sweep through shards (issue #13)", "",
               "The full three-gear grid (teeth step 1, ratios in [1, 5], N_t = 17, CADC, analytic "
@@ -813,6 +813,22 @@ def section_3gt_full(run: Path, lines: list[str]) -> None:
               f"| peak RSS | {max_rss / 1024:,.0f} MiB of a shard; merge "
               f"{tm.get('rss_kb', 0) / 1024:,.0f} MiB, {tm.get('wall_s', float('nan')):,.0f} s |",
               ""]
+    two = load(out / "table3" / "2gt_paper") if out is not None else None
+    if two is not None:             # the same problem (CADC, constraints=paper) with two gears
+        e2 = two["best"]["energy_kwh"]
+        d = pct(b["energy_kwh"], e2)
+        t2 = two["best"]["teeth"]
+        lines += [f"Against the 2GT optimum of the same problem "
+                  f"({design_str(t2['gears'], t2['final_drive'], t2['pinion'])}, {e2:.4f} kWh, "
+                  f"{two['best']['gearbox_mass_kg']:.1f} kg, `table3/2gt_paper`): the best "
+                  f"three-gear design is {f(d, 3, True)} %"
+                  + (f" **worse**: the third pair adds gearbox mass ({b['gearbox_mass_kg']:.1f} "
+                     f"against {two['best']['gearbox_mass_kg']:.1f} kg), losses of members that "
+                     f"turn whenever the car moves (the extra gear's churning, one more idle "
+                     f"synchronizer) and shift energy ({b['n_shifts']} against "
+                     f"{two['best']['n_shifts']} shifts), more than the finer ratio spread saves "
+                     "on this cycle; the split between these terms is not broken down here."
+                     if d > 0 else " better."), ""]
 
 
 # ---------------------------------------------------------------- issue 12: the optimizer
