@@ -480,21 +480,44 @@ def section_nedc(out: Path, lines: list[str]) -> None:
         f"{pct(w, PAPER_NEDC['oem_wh_per_km']):+.1f} |",
         f"| E_ac (motor input) over the NEDC [kWh] | - | - | {b['energy_kwh']:.3f} |",
         f"| gearbox mass [kg] | - | - | {b['gearbox_mass_kg']:.1f} |", "",
-        f"Our battery energy per km is {pct(w, PAPER_NEDC['oem_wh_per_km']):+.1f} % off the "
-        f"OEM's figure, the same direction as the CADC offset of the baseline (see above): "
-        "the vehicle, cycle and motor-map data are shared, the paper's own E_ac bookkeeping is "
-        "unknown (missing data). The paper's two NEDC numbers do not agree with each other "
-        f"either: {PAPER_NEDC['battery_kwh']:.2f} kWh over the NEDC's {b['distance_km']:.2f} km "
+        f"The paper's two NEDC numbers do not agree with each other: "
+        f"{PAPER_NEDC['battery_kwh']:.2f} kWh over the NEDC's {b['distance_km']:.2f} km "
         f"is {implied:.1f} Wh/km, not {PAPER_NEDC['wh_per_km']} (a paper inconsistency; "
         f"{PAPER_NEDC['wh_per_km']} Wh/km would need {PAPER_NEDC['wh_per_km'] * b['distance_km'] / 1000:.3f} kWh).",
-        "",
-        "What the model leaves out and could close the gap: the car's auxiliary consumers "
-        "(12 V network, controls, cabin) are not modelled, by the paper nor here. Spread over "
-        f"the cycle's {s_duration(cfg, b):.0f} s, the missing "
-        f"{(PAPER_NEDC['oem_wh_per_km'] - w) * b['distance_km']:.1f} Wh would be a constant "
-        f"{(PAPER_NEDC['oem_wh_per_km'] - w) * b['distance_km'] * 3600 / s_duration(cfg, b):.0f} W "
-        "at the battery: the order of a car's 12 V base load. This is an estimate of what would "
-        "be needed, not a fitted parameter.", ""]
+        ""]
+    aux = mot.get("auxiliary_power_w")
+    rows = []
+    for name, what, override in NEDC_CHOICES:
+        r = load(out / "table3" / name)
+        if r is None:
+            rows.append(f"| {what} | `{override}` | not run (`bash experiments/paper_table3.sh "
+                        "nedc`) | |")
+            continue
+        wa = r["best"]["battery_wh_per_km"]
+        rows.append(f"| {what} | `{override}` | {wa:.1f} | {w - wa:+.1f} Wh/km "
+                    f"({f(pct(w, wa), 1, True)} %) |")
+    d = pct(w, PAPER_NEDC["oem_wh_per_km"])
+    lines += [f"Every documented choice that moves this figure, switched back from the default "
+              f"alone (the defaults include an auxiliary DC load of {aux} W):", "",
+              "| choice | override | NEDC [Wh/km] with it | effect of the default |",
+              "|---|---|---:|---:|"] + rows + ["",
+              f"With the defaults the figure is {d:+.1f} % off the OEM's 126 Wh/km (target 1 %: "
+              f"{'met' if abs(d) <= 1 else 'missed'}). The cause and what would settle it are in "
+              "docs/models.md (13.2): the auxiliary load is the largest and least certain term "
+              "(a generic value from the literature, not a Leaf measurement); a value fitted to "
+              "hit 126 Wh/km is not used.", ""]
+
+
+NEDC_CHOICES = [  # (run under table3/, the choice, its override): paper_table3.sh nedc
+    ("nedc_aux0", "no auxiliary load", "motor.auxiliary_power_w=0"),
+    ("nedc_noload_off", "no no-load losses (seals, splash drag, rolling floor)",
+     "gearbox.bearing.splash_drag=false gearbox.bearing.seal_fraction=0 "
+     "gearbox.mesh.rolling_torque_floor=0"),
+    ("nedc_recovered", "all wheel inertia recovered when braking",
+     "vehicle.wheel_inertia_braking=recovered"),
+    ("nedc_combined", "motor map read as motor + inverter loss", "motor.map_reading=combined"),
+    ("nedc_invmap", "the measured inverter map instead of a fixed 95 %", "motor.inverter_model=map"),
+]
 
 
 def s_duration(cfg: dict, b: dict) -> float:
@@ -980,6 +1003,7 @@ DEVIATIONS_MARKER = ["<!-- deviations -->", ""]
 
 
 def deviations(out: Path, runs: dict) -> str:
+    pp_base = load(out / "table3" / "pp_fgt_baseline")
     """Why our numbers differ from the paper's (prose by hand, numbers from the runs)."""
     from evtx_jax.app.aggregate import collect
 
@@ -993,9 +1017,13 @@ def deviations(out: Path, runs: dict) -> str:
                  f"our battery energy {base['best']['battery_energy_kwh']:.3f} kWh. The offset is "
                  "common to every design (the vehicle, motor map and cycle are the same for all), "
                  "so the comparison that matters is each row against its own baseline (the "
-                 "\"vs baseline\" columns). The paper does not publish its motor map, its "
-                 "digitised cycle or its E_ac bookkeeping (motor input vs battery, regeneration "
-                 "split), so the offset cannot be traced further: missing data.")
+                 "\"vs baseline\" columns). Most of it is the problem definition, not the "
+                 "model: on the paper's problem (`+preset=paper`: the CADC with the 150 km/h "
+                 "motorway, the motor map read as motor + inverter loss) the same baseline "
+                 "design gives " + (f"{pp_base['best']['energy_kwh']:.4f} kWh "
+                 f"({pct(pp_base['best']['energy_kwh'], PAPER['baseline']['energy']):+.2f} %)"
+                 if pp_base else "(run `bash experiments/paper_table3.sh preset`)")
+                 + " (the first table above; docs/models.md 13.1).")
         pb_ = PAPER["baseline"]
         g_b, f_b = pb_["gears"][0] / PAPER_PINION, pb_["fd"] / PAPER_PINION
         L.append(f"* **Baseline ratios.** Table 3 gives the baseline as "
