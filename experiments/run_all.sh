@@ -13,4 +13,5 @@ bash experiments/study_pinion.sh 2gt
 bash experiments/paper_table3.sh 2gt_coarse 2gt 2gt_launch preset_2gt
 bash experiments/nspeed.sh
 bash experiments/codesign_motor.sh
+bash experiments/missions.sh
 $PY experiments/make_results.py
