@@ -67,14 +67,25 @@ _KERNELS: "OrderedDict[tuple, object]" = OrderedDict()
 _MAX_KERNELS = 8
 
 
+_LAST_KEY: list = [None, None]      # (cycle object, its key): the chunk loop's one cycle
+
+
 def _cycle_key(cycle) -> tuple:
-    """A key that changes with anything of the cycle (name, step, every array's bytes)."""
+    """A key that changes with anything of the cycle (name, step, every array's bytes).
+    The digest is taken once per cycle object whose arrays are (immutable) jax arrays: the
+    chunk loop asks for it every chunk."""
+    if _LAST_KEY[0] is cycle:
+        return _LAST_KEY[1]
     h = hashlib.sha1()
-    for leaf in jax.tree_util.tree_leaves(cycle):
+    leaves = jax.tree_util.tree_leaves(cycle)
+    for leaf in leaves:
         a = np.asarray(leaf)
         h.update(str((a.dtype, a.shape)).encode())
         h.update(np.ascontiguousarray(a).tobytes())
-    return (cycle.name, cycle.dt, h.hexdigest())
+    key = (cycle.name, cycle.dt, h.hexdigest())
+    if all(isinstance(leaf, jax.Array) for leaf in leaves):   # numpy leaves could change
+        _LAST_KEY[:] = [cycle, key]
+    return key
 
 
 def _kernel(cycle):

@@ -238,9 +238,9 @@ def run_sweep(cfg, out_dir: str | Path) -> dict:
         t_eval = time.perf_counter() - t2 - t_write   # the designs file's writing: "outputs"
     else:
         phase("compile")
-        writer.write(problem, designs[:0], {k: np.zeros(0) for k in ("energy", "battery_energy",
-                     "mass", "n_shifts", "shift_energy", "max_speed_ratio",
-                     "min_torque_margin")}, np.zeros(0, bool))
+        writer.write(problem, designs[:0],
+                     {k: np.zeros(0) for k in DesignResult.__dataclass_fields__},
+                     np.zeros(0, bool))
     # evaluation (with the checkpoints) and the designs file written as the chunks come
     phase("evaluate")
     phase.times["evaluate"] = max(0.0, phase.times["evaluate"] - t_write)

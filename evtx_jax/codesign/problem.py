@@ -139,8 +139,7 @@ def _costs(problem: Problem, teeth):
     """:func:`_point_costs` read back per step: operating points (n, N), stage costs
     (n, N), shift costs (n, ...)."""
     state, op, cost, shifts = _point_costs(problem, teeth)
-    expand = lambda tree: jax.tree_util.tree_map(problem.cycle.points.expand, tree)  # noqa: E731
-    return state, expand(op), expand(cost), expand(shifts)
+    return state, *problem.cycle.points.expand((op, cost, shifts))
 
 
 def _solve_batch(problem: Problem, teeth):
@@ -160,7 +159,7 @@ def _solve_batch(problem: Problem, teeth):
     control = problem.shift_control
     sol = control.solve(cost, shifts, problem.initial_gear, index=index)
     gears = sol.gears.astype(jnp.int32)
-    expand = lambda tree: jax.tree_util.tree_map(problem.cycle.points.expand, tree)  # noqa: E731
+    expand = problem.cycle.points.expand
     shift_e = jax.vmap(lambda s, g: control.step_shift_energy(expand(s), g))(shifts, gears)
     return state, op, gears, shift_e, sol.cost
 
@@ -228,7 +227,7 @@ def simulate_design(problem: Problem, teeth) -> tuple[DesignResult, TimeSeries]:
     res = _result(problem, state, op_points, gears, shift_e, total)
     w, t, p_ac, p_batt = _along(problem, op_points, gears)
     cyc = problem.cycle
-    op = jax.tree_util.tree_map(cyc.points.expand, op_points)     # per step (n, N)
+    op = cyc.points.expand(op_points)                            # per step (n, N)
     ts = TimeSeries(time=cyc.time, speed=cyc.v, accel=cyc.a, p_req=op.p_req, gear=gears,
                     omega_m=w, torque_m=t, p_gb_loss=_pick(op.p_gb_loss, gears),
                     p_inertia=_pick(op.p_inertia, gears), p_ac=p_ac, p_batt=p_batt,

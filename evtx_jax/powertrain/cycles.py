@@ -79,9 +79,10 @@ class CyclePoints(eqx.Module):
     def n_points(self) -> int:
         return int(self.v.shape[0])
 
-    def expand(self, x):
-        """Per-point values ``x`` (m, ...) as per-step values (n, ...)."""
-        return x[self.index]
+    def expand(self, tree):
+        """Per-point values (arrays (m, ...), or a pytree of them; ``None`` stays ``None``)
+        as per-step values (n, ...)."""
+        return jax.tree_util.tree_map(lambda x: x[self.index], tree)
 
 
 def distinct_points(v, a, grade) -> CyclePoints:
@@ -91,11 +92,10 @@ def distinct_points(v, a, grade) -> CyclePoints:
     try:
         vv, aa, gg = (np.asarray(x) for x in (v, a, grade))
     except (TypeError, jax.errors.ConcretizationTypeError, jax.errors.TracerArrayConversionError):
-        n = jnp.shape(v)[0]
-        return CyclePoints(v=v, a=a, grade=grade, index=jnp.arange(n, dtype=jnp.int32))
-    if vv.ndim != 1 or vv.size == 0:
+        vv = None
+    if vv is None or vv.ndim != 1:
         return CyclePoints(v=v, a=a, grade=grade,
-                           index=jnp.arange(vv.shape[0] if vv.ndim else 0, dtype=jnp.int32))
+                           index=jnp.arange(jnp.shape(v)[0], dtype=jnp.int32))
     _, first, inverse = np.unique(np.stack([vv, aa, gg], axis=1), axis=0, return_index=True,
                                   return_inverse=True)
     take = lambda x, xx: jnp.asarray(xx[first], dtype=jnp.result_type(x))  # noqa: E731
