@@ -398,3 +398,30 @@ def test_params_validation():
     with pytest.raises(ValueError):
         MeshParams(load_sharing="bogus")
     assert float(sliding_speed_exponent(MeshParams())) == pytest.approx(0.899399)
+
+
+@pytest.mark.parametrize("mesh_power,sharing", [("integrated", "auto"), ("paper", "auto"),
+                                                ("integrated", "spur")])
+def test_separable_sliding_factor_equals_node_by_node_xu(mesh_power, sharing):
+    """G(T) from the torque-independent node terms (two exponentials per node) is the
+    quadrature of Xu's mu evaluated node by node, to rounding (float64)."""
+    from evtx_jax.physics.gears import _unit_path_state
+    params = MeshParams(mesh_power=mesh_power, load_sharing=sharing)
+    pair = _doc_pair()
+    fl = _fluid()
+    torques = np.array([1e-3, 0.7, 12.0, 80.0, 287.0, 1900.0])
+    st = _unit_path_state(pair, params)
+    direct = []
+    for t in torques:
+        w = st["w"] * t
+        p_h = jnp.sqrt(w * params.reduced_modulus() / (2.0 * jnp.pi * st["r_n"]))
+        mu = xu_friction_coefficient(p_h, st["u_s"] / st["v_e"], st["v_e"],
+                                     fl.dynamic_viscosity, st["r_n"], params)
+        q = st["q"] * t
+        if mesh_power == "integrated":
+            direct.append(float(jnp.sum(st["ds"] * mu * q * jnp.abs(st["u_s"]))))
+        else:
+            direct.append(float(jnp.sum(st["ds"] * mu * q) * st["v_e_pitch"]))
+    got = np.asarray(mesh_sliding_torque_factor(pair, fl, params, jnp.asarray(torques)))
+    np.testing.assert_allclose(got, direct, rtol=1e-12)
+    assert float(mesh_sliding_torque_factor(pair, fl, params, 0.0)) == 0.0

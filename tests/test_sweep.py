@@ -73,6 +73,8 @@ def test_chunk_kernel_traces_once_per_shape(cyc, monkeypatch):
         return real(problem, teeth)
 
     monkeypatch.setattr(chunks, "evaluate_batch", counted)
+    # the in-process kernel (the kernels exported across processes: tests/test_exported.py)
+    monkeypatch.setattr(chunks.exported, "_DIR", [None])
     over = ["transmission=fgt", f"cycle.name={cyc}", "gearbox=fixed_efficiency"]
     problem, _ = build_problem(cfg_for(over))
     teeth = np.array([[k, 74] for k in range(31, 48)])          # 17 designs

@@ -31,6 +31,7 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from jaxtyping import Array, Int
 
+from evtx_jax.app import exported
 from evtx_jax.codesign.problem import DesignResult, Problem, evaluate_batch, result_fields
 
 __all__ = ["evaluate_designs", "iter_chunks", "design_sharding", "time_compile", "Progress",
@@ -54,9 +55,11 @@ def enable_compile_cache(enabled: bool = True, cache_dir: str | Path | None = No
     compilation is cached (no minimum compile time): the small eager ones of the problem
     building add up too. Returns the directory, or ``None`` when switched off."""
     if not enabled:
+        exported.set_export_dir(None)
         return None
     d = Path(cache_dir).expanduser() if cache_dir else default_cache_dir()
     d.mkdir(parents=True, exist_ok=True)
+    exported.set_export_dir(d / "exported")
     jax.config.update("jax_compilation_cache_dir", str(d))
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
@@ -113,9 +116,20 @@ def _kernel(cycle):
 
 
 def _evaluate_chunk(problem: Problem, teeth: Int[Array, "c N1"]) -> DesignResult:
-    """``evaluate_batch(problem, teeth)`` through the cycle's compiled kernel."""
+    """``evaluate_batch(problem, teeth)`` through the cycle's compiled kernel, kept across
+    processes by :mod:`evtx_jax.app.exported` when the compilation cache is on (one device)."""
     rest = eqx.tree_at(lambda p: p.cycle, problem, None)
-    return _kernel(problem.cycle)(rest, teeth)
+    cycle = problem.cycle
+    if exported.export_dir() is None or jax.device_count() > 1:
+        return _kernel(cycle)(rest, teeth)
+
+    def kernel(rest, teeth):
+        full = eqx.tree_at(lambda p: p.cycle, rest, cycle, is_leaf=lambda x: x is None)
+        return result_fields(evaluate_batch(full, teeth))
+
+    out = exported.cached_call("sweep_kernel", kernel, rest, teeth, extra=_cycle_key(cycle),
+                               memo=problem)
+    return DesignResult(**out)
 
 
 def design_sharding() -> NamedSharding | None:

@@ -130,7 +130,7 @@ def merge_shards(dirs, out_dir) -> dict:
     from evtx_jax.app.config import build_design_space, build_problem, set_precision
     from evtx_jax.app.outputs import designs_filename
     from evtx_jax.app.study import finish_sweep, sweep_summary
-    from evtx_jax.codesign.problem import simulate_design
+    from evtx_jax.app.exported import simulate_design
 
     t_start = time.perf_counter()
     ordered = _check([Path(d) for d in dirs])

@@ -28,17 +28,17 @@ def save(fig, path: Path, caption: str) -> Path:
     return path
 
 
+def _motor_map_fn(m, W, T, w):
+    return m.loss(W, T), m.envelope(w)
+
+
 def _motor_loss_and_envelope(motor, W, T, w):
-    import equinox as eqx
+    """Motor loss on the grid and the envelope: one compiled call (eager: dozens of small
+    compilations), kept across processes (:mod:`evtx_jax.app.exported`)."""
+    from evtx_jax.app.exported import cached_call
 
-    global _MOTOR_JIT
-    if _MOTOR_JIT is None:      # one compiled call (eager: dozens of small compilations)
-        _MOTOR_JIT = eqx.filter_jit(lambda m, W, T, w: (m.loss(W, T), m.envelope(w)))
-    loss, env = _MOTOR_JIT(motor, W, T, w)
+    loss, env = cached_call("motor_map", _motor_map_fn, motor, W, T, w)
     return np.asarray(loss), np.asarray(env)
-
-
-_MOTOR_JIT = None
 
 
 def _motor_grid(motor, n_w=160, n_t=140):
@@ -149,6 +149,7 @@ def shift_trajectory_figure(problem, ts):
 
 
 def _operating_points_figure(problem, teeth, ts, extra_gearbox=True):
+    from evtx_jax.app.exported import cached_call
     from evtx_jax.gearbox import maps as gearbox_maps
 
     n = problem.n_gears
@@ -163,7 +164,8 @@ def _operating_points_figure(problem, teeth, ts, extra_gearbox=True):
         for j in range(n):
             m = moving & (g == j)
             cs = gearbox_maps.gearbox_map_axes(axes[j], problem, teeth, j, om[m], tq[m],
-                                               color=GEAR_COLORS[j % len(GEAR_COLORS)] if n > 1 else "red")
+                                               color=GEAR_COLORS[j % len(GEAR_COLORS)] if n > 1 else "red",
+                                               call=cached_call)
             fig.colorbar(cs, ax=axes[j], shrink=0.85).set_label("gearbox efficiency [%]")
     cs = motor_map_figure(axes[-1], problem.motor, om[moving], tq[moving], g[moving] if n > 1 else None,
                           title="Motor efficiency [%] with the operating points")

@@ -17,9 +17,11 @@ resume), and writes the output contract into ``out_dir``:
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -36,7 +38,8 @@ from evtx_jax.app.outputs import (DesignsWriter, best_block, designs_filename, d
                                   read_design_columns, write_timeseries)
 from evtx_jax.app.shards import SHARD_FILE, parse_shard, shard_rows, write_shard_file
 from evtx_jax.codesign.prefilter import prefilter_lossless
-from evtx_jax.codesign.problem import DesignResult, result_fields, simulate_design
+from evtx_jax.app.exported import simulate_design
+from evtx_jax.codesign.problem import DesignResult, result_fields
 from evtx_jax.units import J_TO_KWH
 
 __all__ = ["run_sweep", "run_evaluate", "prepare_out_dir", "sweep_summary", "finish_sweep"]
@@ -219,6 +222,8 @@ def run_sweep(cfg, out_dir: str | Path) -> dict:
         # compile once, timed apart from the evaluation
         t_compile, _ = time_compile(problem, mine, chunk)
         phase("compile")
+        if shard is None and scfg.get("plots", True):
+            preload_plots()     # while the chunks run (the GIL is free while XLA computes)
         progress = Progress(mine.shape[0], chunk, bool(scfg.get("progress", True)))
         t2 = time.perf_counter()
         for i, n_chunks, res, cached in iter_chunks(problem, mine, chunk, load):
@@ -321,6 +326,18 @@ def evaluate_with_checkpoints(problem, c: dict, designs: np.ndarray, scfg: dict,
     res = evaluate_designs(problem, designs, chunk_size=chunk, on_chunk=on_chunk, done=done)
     t_eval = time.perf_counter() - t0
     return {k: np.asarray(v) for k, v in result_fields(res).items()}, t_compile, t_eval
+
+
+def preload_plots() -> None:
+    """Import the figure module (matplotlib: ~0.5 s) in a background thread while the sweep
+    runs, so that the figures at its end do not wait for it (the import lock makes a later
+    ``import`` wait for this one instead of starting again)."""
+    def load():
+        try:
+            importlib.import_module("evtx_jax.app.plots")
+        except Exception:       # the figures' own import reports it
+            pass
+    threading.Thread(target=load, name="evtx-preload-plots", daemon=True).start()
 
 
 class _Phases:

@@ -16,11 +16,23 @@ def supports(gearbox) -> bool:
     return type(gearbox).__name__ != "FixedEfficiencyGearbox"
 
 
-@eqx.filter_jit
-def _map_losses(gb, ratios, fd, gear, w, t):
-    """prepare + loss on a grid, one compiled call (eager prepare = hundreds of
-    small compilations, ~20 s)."""
+def _map_losses_fn(gb, ratios, fd, gear, w, t):
     return gb.loss(gb.prepare(ratios, fd), gear, w, t)
+
+
+def _jit_call(name, fn, *args):
+    """The default ``call`` of the maps: ``eqx.filter_jit(fn)(*args)`` (the application
+    passes :func:`evtx_jax.app.exported.cached_call`, the same kernel kept across processes)."""
+    return _JITTED.setdefault(fn, eqx.filter_jit(fn))(*args)
+
+
+_JITTED: dict = {}
+
+
+def _map_losses(gb, ratios, fd, gear, w, t, call=_jit_call):
+    """prepare + loss on a grid, one compiled call (eager prepare = hundreds of small
+    compilations, ~20 s)."""
+    return call("gearbox_map", _map_losses_fn, gb, ratios, fd, gear, w, t)
 
 
 def _map_model(gb):
@@ -34,32 +46,34 @@ def _map_model(gb):
     return gb
 
 
-@eqx.filter_jit
-def _envelope_jit(motor, w):
+def _envelope_fn(motor, w):
     return motor.envelope(w)
 
 
-def _envelope(motor, w) -> np.ndarray:
+def _envelope(motor, w, call=_jit_call) -> np.ndarray:
     """T_max(omega) [N m] on ``w`` (one compiled call, not a string of eager ops)."""
-    return np.asarray(_envelope_jit(motor, jnp.asarray(w)))
+    return np.asarray(call("motor_envelope", _envelope_fn, motor, jnp.asarray(w)))
 
 
-def efficiency_map(problem, teeth, gear: int, n_w: int = 120, n_t: int = 100):
+def efficiency_map(problem, teeth, gear: int, n_w: int = 120, n_t: int = 100, *,
+                   call=_jit_call):
     """Gearbox efficiency eta = P_out / P_in over input speed x input load torque.
 
     Returns (omega [rad/s] (n_w,), torque [N m] (n_t,), eta (n_w, n_t), loss [W]).
+    ``call(name, fn, *args)`` runs the compiled evaluation (default ``filter_jit``).
     Driving (T > 0): eta = T w / (T w + P_loss); braking: (|T| w - P_loss)/(|T| w).
     """
     nt = problem.pinion_teeth
-    t = jnp.asarray(np.asarray(teeth), dtype=float)
-    ratios, fd = t[:-1] / nt, t[-1] / nt
+    t = np.asarray(teeth, dtype=float)             # numpy: no eager device op per value
+    ratios, fd = t[:-1] / nt, np.asarray(t[-1] / nt)
     gb = _map_model(problem.gearbox)
-    w = np.linspace(problem.motor.max_speed * 0.01, float(problem.motor.max_speed), n_w)
+    w_max = float(problem.motor.max_speed)
+    w = np.linspace(w_max * 0.01, w_max, n_w)
     tq = np.linspace(-float(problem.motor.max_torque), float(problem.motor.max_torque), n_t)
     W, T = np.meshgrid(w, tq, indexing="ij")
     loss = np.asarray(_map_losses(gb, ratios, fd, jnp.asarray(gear), jnp.asarray(W),
-                                  jnp.asarray(T)))
-    env = _envelope(problem.motor, w)
+                                  jnp.asarray(T), call=call))
+    env = _envelope(problem.motor, w, call)
     p = W * T
     with np.errstate(divide="ignore", invalid="ignore"):
         eta = np.where(p >= 0, p / (p + loss), (-p - loss) / (-p))
@@ -67,12 +81,13 @@ def efficiency_map(problem, teeth, gear: int, n_w: int = 120, n_t: int = 100):
     return w, tq, np.clip(eta, 0.0, 1.0), loss
 
 
-def gearbox_map_axes(ax, problem, teeth, gear, omega=None, torque=None, color="red"):
-    w, tq, eta, _ = efficiency_map(problem, teeth, gear)
+def gearbox_map_axes(ax, problem, teeth, gear, omega=None, torque=None, color="red",
+                     call=_jit_call):
+    w, tq, eta, _ = efficiency_map(problem, teeth, gear, call=call)
     W, T = np.meshgrid(w * RADS_TO_RPM, tq, indexing="ij")
     levels = np.concatenate([[85.0, 90.0, 93.0], np.arange(95.0, 99.76, 0.25)])
     cs = ax.contourf(W, T, eta * 100, levels=levels, cmap="viridis", extend="min")
-    env = _envelope(problem.motor, w)
+    env = _envelope(problem.motor, w, call)
     ax.plot(w * RADS_TO_RPM, env, "k-", lw=1.0)
     ax.plot(w * RADS_TO_RPM, -env, "k-", lw=1.0)
     if omega is not None and len(omega):

@@ -449,21 +449,45 @@ def mesh_sliding_torque_factor(
         torque_pinion: pinion torque T_1 [N m]; |T| is used (coast flank = drive flank);
             G = 0 exactly at T = 0 with a zero gradient.
     """
-    st = _unit_path_state(pair, params)
+    c, x0 = _sliding_node_terms(pair, oil_fluid, params)
     t_safe, nz = _nonzero_torque(torque_pinion)
-    t_n = t_safe[..., None]
-    e_red = params.reduced_modulus()
+    root = jnp.sqrt(t_safe)[..., None]
+    x = x0 * root                                            # |S| p_h log10(eta) per node
+    g = jnp.sum(c * jnp.exp(params.b4 * x + params.b5 * jnp.exp(-x)), axis=-1)
+    return jnp.where(nz, g * t_safe ** (1.0 + 0.5 * params.b2), 0.0)
+
+
+def _sliding_node_terms(pair: GearPair, oil_fluid: Fluid, params: MeshParams):
+    """The torque-independent parts of :func:`mesh_sliding_torque_factor` per quadrature
+    node k: (c_k, x0_k) with G(T) = T^(1 + b2/2) sum_k c_k exp(b4 x0_k sqrt(T) +
+    b5 exp(-x0_k sqrt(T))).
+
+    Exact rearrangement of Xu's mu at every node: the line load w and so F_n scale with
+    T, p_h = p_h1 sqrt(T) (Hertz), hence |S| p_h log10(eta) = x0 sqrt(T) and
+    p_h^b2 = p_h1^b2 T^(b2/2); every other factor of mu (|S|, v_e, eta, R_n) is the
+    node's own. c_k collects them with the quadrature weight and the load (times |u_s|
+    for ``"integrated"``, times the pitch-point v_e for ``"paper"``), so a torque costs two
+    exponentials per node instead of the whole regression."""
+    p = params
+    st = _unit_path_state(pair, params)
     eta = jnp.asarray(oil_fluid.dynamic_viscosity)[..., None]
-    w = st["w"] * t_n
-    p_h = jnp.sqrt(w * e_red / (2.0 * jnp.pi * st["r_n"]))
-    s_ratio = st["u_s"] / st["v_e"]
-    mu = xu_friction_coefficient(p_h, s_ratio, st["v_e"], eta, st["r_n"], params)
-    q = st["q"] * t_n
+    ph1 = jnp.sqrt(st["w"] * p.reduced_modulus() / (2.0 * jnp.pi * st["r_n"])) * 1e-9  # GPa
+    ve = st["v_e"]
+    s_abs = jnp.maximum(jnp.abs(st["u_s"] / ve), _S_MIN)
+    eta_m = jnp.maximum(eta * 1e3, 1e-12)
+    r = jnp.maximum(st["r_n"], 1e-12)
+    live = (ph1 > 0) & (ve > 0)
+    ln_eta = jnp.log(eta_m)
+    x0 = s_abs * jnp.where(live, ph1, 0.0) * (ln_eta / jnp.log(10.0))
+    log_k = (p.b1 + p.b9 * jnp.exp(p.roughness_um) + p.b2 * jnp.log(jnp.where(live, ph1, 1.0))
+             + p.b3 * jnp.log(s_abs) + p.b6 * jnp.log(jnp.where(live, ve, 1.0))
+             + p.b7 * ln_eta + p.b8 * jnp.log(r))
+    weight = st["ds"] * st["q"]
     if params.mesh_power == "integrated":
-        g = jnp.sum(st["ds"] * mu * q * jnp.abs(st["u_s"]), axis=-1)
+        weight = weight * jnp.abs(st["u_s"])
     else:
-        g = jnp.sum(st["ds"] * mu * q, axis=-1) * st["v_e_pitch"]
-    return jnp.where(nz, g, 0.0)
+        weight = weight * jnp.asarray(st["v_e_pitch"])[..., None]
+    return jnp.where(live, weight * jnp.exp(log_k), 0.0), x0
 
 
 def mesh_sliding_loss(

@@ -1,0 +1,152 @@
+"""Kernels kept across processes (:mod:`evtx_jax.app.exported`): the exported chunk kernel
+and the best design's simulation give the results of the plain ``filter_jit`` path bit for
+bit; a new process loads them without tracing; the key follows everything that shapes the
+traced program (static values, shapes, the cycle, the package's source), so a changed
+problem or a changed package is never served an old kernel; a damaged file is traced again."""
+
+import subprocess
+import sys
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from evtx_jax.app import chunks, exported
+from evtx_jax.app.config import build_problem, compose
+from evtx_jax.codesign import problem as codesign
+
+from test_sweep import short_cycle
+
+
+def _cfg(cyc, extra=()):
+    c = compose(["+vehicle=leaf", "transmission=2gt", f"cycle.name={cyc}", *extra])
+    c["sweep"]["precision"] = "float64"
+    return c
+
+
+@pytest.fixture()
+def export_dir(tmp_path, monkeypatch):
+    """A private export directory, nothing loaded in memory before or after."""
+    monkeypatch.setattr(exported, "_DIR", [None])
+    monkeypatch.setattr(exported, "_LOADED", {})
+    monkeypatch.setattr(exported, "_MEMO", {})
+    return exported.set_export_dir(tmp_path / "exported")
+
+
+@pytest.fixture(scope="module")
+def cyc(tmp_path_factory):
+    return short_cycle(tmp_path_factory.mktemp("cyc"), n=120)
+
+
+TEETH = np.array([[48, 20, 44], [55, 30, 38], [31, 18, 74], [85, 17, 40]], np.int32)
+
+
+def _plain(problem, teeth):
+    """The in-process kernel (``filter_jit``, no export)."""
+    import equinox as eqx
+
+    rest = eqx.tree_at(lambda p: p.cycle, problem, None)
+    return chunks._kernel(problem.cycle)(rest, jnp.asarray(teeth))
+
+
+def test_exported_kernel_equals_plain_kernel_and_loads_without_tracing(cyc, export_dir,
+                                                                       monkeypatch):
+    problem, _ = build_problem(_cfg(cyc))
+    want = codesign.result_fields(_plain(problem, TEETH))
+    got = codesign.result_fields(chunks._evaluate_chunk(problem, jnp.asarray(TEETH)))
+    for k in want:
+        np.testing.assert_array_equal(np.asarray(got[k]), np.asarray(want[k]), err_msg=k)
+    files = sorted(export_dir.glob("sweep_kernel-*.jaxexport"))
+    assert len(files) == 1
+    # a "new process": nothing in memory, and tracing forbidden
+    monkeypatch.setattr(exported, "_LOADED", {})
+    monkeypatch.setattr(exported, "_MEMO", {})
+
+    def no_trace(*a, **k):
+        raise AssertionError("traced again")
+    monkeypatch.setattr(chunks, "evaluate_batch", no_trace)
+    monkeypatch.setattr(jax.export, "export", no_trace)
+    again = codesign.result_fields(chunks._evaluate_chunk(problem, jnp.asarray(TEETH)))
+    for k in want:
+        np.testing.assert_array_equal(np.asarray(again[k]), np.asarray(want[k]), err_msg=k)
+    # a rebuilt problem of the same config hits the same file
+    same, _ = build_problem(_cfg(cyc))
+    chunks._evaluate_chunk(same, jnp.asarray(TEETH))
+    assert sorted(export_dir.glob("*.jaxexport")) == files
+
+
+def test_exported_simulation_equals_simulate_design(cyc, export_dir):
+    problem, _ = build_problem(_cfg(cyc))
+    teeth = jnp.asarray(TEETH[0])
+    r0, ts0 = codesign.simulate_design(problem, teeth)
+    r1, ts1 = exported.simulate_design(problem, teeth)
+    for a, b in zip(jax.tree_util.tree_leaves((r0, ts0)), jax.tree_util.tree_leaves((r1, ts1))):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    assert isinstance(ts1.op.p_ac, jax.Array) and ts1.gear.shape == ts0.gear.shape
+
+
+def test_key_follows_what_shapes_the_program(cyc, monkeypatch):
+    import equinox as eqx
+
+    problem, _ = build_problem(_cfg(cyc))
+    t = jnp.asarray(TEETH)
+    key = lambda p, tt=t, extra=(): exported.kernel_key("k", (p, tt), extra)[0]  # noqa: E731
+    base = key(problem)
+    rebuilt, _ = build_problem(_cfg(cyc))
+    assert key(rebuilt) == base                                  # deterministic
+    # a static (Python float) parameter of the mesh model
+    mesh = problem.gearbox.mesh
+    other = eqx.tree_at(lambda p: p.gearbox.mesh, problem, eqx.tree_at(lambda m: m.b1, mesh,
+                                                                       mesh.b1 * 1.01))
+    assert key(other) != base
+    # a static field (structure), an array's value, an array's shape, the extra key
+    assert key(build_problem(_cfg(cyc, ["gearbox.immersion=all_gears"]))[0]) != base
+    heavier = eqx.tree_at(lambda p: p.vehicle.mass, problem, problem.vehicle.mass + 100.0)
+    assert key(heavier) == base                                  # values are traced, not keyed
+    assert key(problem, t[:2]) != base
+    assert key(problem, extra=("another cycle",)) != base
+    # another version of the package's source
+    monkeypatch.setattr(exported, "_SOURCE", ["0" * 64])
+    assert key(problem) != base
+
+
+def test_key_is_the_same_in_a_new_process(cyc):
+    code = ("import sys; sys.path.insert(0, %r); import jax; jax.config.update('jax_enable_x64', True);"
+            "import jax.numpy as jnp, numpy as np; from evtx_jax.app import exported;"
+            "from test_exported import _cfg, TEETH; from evtx_jax.app.config import build_problem;"
+            "p, _ = build_problem(_cfg(%r)); print(exported.kernel_key('k', (p, jnp.asarray(TEETH)))[0])"
+            % (str(__import__('pathlib').Path(__file__).parent), str(cyc)))
+    keys = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           check=True).stdout.strip().splitlines()[-1] for _ in range(2)]
+    problem, _ = build_problem(_cfg(cyc))
+    assert keys[0] == keys[1] == exported.kernel_key("k", (problem, jnp.asarray(TEETH)))[0]
+
+
+def test_damaged_file_is_traced_again(cyc, export_dir, monkeypatch):
+    problem, _ = build_problem(_cfg(cyc))
+    want = codesign.result_fields(_plain(problem, TEETH))
+    chunks._evaluate_chunk(problem, jnp.asarray(TEETH))
+    (f,) = export_dir.glob("sweep_kernel-*.jaxexport")
+    f.write_bytes(b"not an exported kernel")
+    monkeypatch.setattr(exported, "_LOADED", {})
+    got = codesign.result_fields(chunks._evaluate_chunk(problem, jnp.asarray(TEETH)))
+    for k in want:
+        np.testing.assert_array_equal(np.asarray(got[k]), np.asarray(want[k]), err_msg=k)
+    assert f.stat().st_size > 1000                               # rewritten
+
+
+def test_other_versions_are_pruned_and_cache_off_writes_nothing(cyc, export_dir, monkeypatch,
+                                                                tmp_path):
+    stale = export_dir / "sweep_kernel-000000000000-abc.jaxexport"
+    stale.write_bytes(b"x")
+    problem, _ = build_problem(_cfg(cyc))
+    chunks._evaluate_chunk(problem, jnp.asarray(TEETH))
+    assert not stale.exists() and len(list(export_dir.glob("*.jaxexport"))) == 1
+    # the compilation cache switched off: the plain path, no file
+    chunks.enable_compile_cache(False)
+    assert exported.export_dir() is None
+    monkeypatch.setattr(exported, "_LOADED", {})
+    other, _ = build_problem(_cfg(cyc, ["gearbox.immersion=all_gears"]))
+    chunks._evaluate_chunk(other, jnp.asarray(TEETH))
+    assert len(list(export_dir.glob("*.jaxexport"))) == 1
