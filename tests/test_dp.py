@@ -353,3 +353,21 @@ def test_neighbour_batch_long_cycle_vs_numpy():
         ref = ref_dp.solve_numpy(stage[b], shift[b], 0)
         assert float(sol.cost[b]) == ref["cost"]
         np.testing.assert_array_equal(np.asarray(sol.gears[b]), ref["gears"])
+
+
+@pytest.mark.parametrize("n", [4, 6])
+def test_neighbour_batch_packed_policy_more_gears(n):
+    """The policy packed 2 bits per gear (uint8 for N = 4, uint32 for N = 6): bit-identical
+    to the vmapped generic solver, ties and infeasible designs included."""
+    rng = np.random.default_rng(11 + n)
+    stage, up, down = _neighbour_batch(rng, n, 40, 5, ties=True)
+    shift = np.asarray(jax.vmap(dp.neighbour_shift_cost)(up, down))
+    for dtype in (np.float64, np.float32):
+        for g0 in (0, n - 1, None):
+            nb = dp.solve_neighbour_batch(stage.astype(dtype), up.astype(dtype),
+                                          down.astype(dtype), initial_gear=g0)
+            ref = vsolve(stage.astype(dtype), shift.astype(dtype), g0)
+            np.testing.assert_array_equal(np.asarray(nb.cost), np.asarray(ref.cost))
+            np.testing.assert_array_equal(np.asarray(nb.gears), np.asarray(ref.gears))
+    # the optimal sequences use every gear somewhere (the packing of the top gears is used)
+    assert int(np.max(np.asarray(nb.gears))) == n - 1

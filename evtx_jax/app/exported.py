@@ -184,7 +184,7 @@ def cached_call(name: str, fn, *args, extra=(), memo=None):
     and dtype of the last argument reuse the key (a chunk loop calls once per chunk; the
     key itself takes ~1 ms)."""
     if _DIR[0] is None or jax.device_count() > 1 or not _serialization_available():
-        return eqx.filter_jit(fn)(*args)
+        return _jitted(fn)(*args)
     k = None
     if memo is not None:
         last = _aval(args[-1]) if eqx.is_array(args[-1]) else None
@@ -194,7 +194,7 @@ def cached_call(name: str, fn, *args, extra=(), memo=None):
     if k is None:
         k = kernel_key(name, args, extra)
         if k is None:
-            return eqx.filter_jit(fn)(*args)
+            return _jitted(fn)(*args)
         if memo is not None:
             _MEMO[name] = (memo, last, extra, k)
     key, is_arr, static, treedef = k
@@ -205,6 +205,14 @@ def cached_call(name: str, fn, *args, extra=(), memo=None):
         call = _load_or_export(name, fn, key, is_arr, static, treedef, arrays)
         _LOADED[key] = call
     return call(*arrays)
+
+
+def _jitted(fn):
+    """``eqx.filter_jit(fn)``, one wrapper per function (its trace cache lives there)."""
+    return _JITTED.setdefault(fn, eqx.filter_jit(fn))
+
+
+_JITTED: dict = {}
 
 
 # ------------------------------------------------------------------ the best design

@@ -320,8 +320,11 @@ def solve_neighbour_batch(
     The same problem, recursion, tie rule and normalisation as
     ``jax.vmap(solve)(stage_cost, neighbour_shift_cost(up, down))``, with bit-identical
     results, but written for the batch: the scans run over time with the design axis
-    last and contiguous, ``(N, B)`` per step, and each state looks at its two neighbours
-    only (stay, down, up) instead of a full (N, N) minimum. On a 2-core CPU this is
+    last and contiguous, one ``(B,)`` vector per gear and step (the rows of every step
+    gathered before the scans), each state looks at its two neighbours only (stay, down,
+    up) instead of a full (N, N) minimum, and the policy of a step is packed into one
+    integer per design, 2 bits per gear (uint8 up to N = 4, uint32 up to 16): one store per
+    step and design instead of N. On a 2-core CPU this is
     faster than the vmapped generic solver, whose per-step work on ``(B, N, N)`` blocks
     does not vectorise (0.49 -> 0.40 ms per design in the 2GT sweep; docs/architecture.md).
 
@@ -355,35 +358,60 @@ def solve_neighbour_batch(
     index = jnp.asarray(index, jnp.int32)
     if normalize is None:
         normalize = jnp.dtype(dtype).itemsize < 8
-    # point-major, design axis last: (M, N, B); the scan reads the row of each step
-    st, upt, dnt = (jnp.transpose(x, (1, 2, 0)) for x in (stage, up, down))
-    pdt = _policy_dtype(n)
-    row = lambda x, i: jax.lax.dynamic_index_in_dim(x, i, axis=0, keepdims=False)  # noqa: E731
-
-    idx = jnp.arange(n, dtype=jnp.int32)[:, None]
-    inf_row = jnp.full((1, n_b), jnp.inf, dtype)
+    # per gear, the rows of every step gathered once before the scans, design axis last:
+    # (T, B) arrays, so that a step reads contiguous rows and works on (B,) vectors (one
+    # per gear) without concatenations
+    rows = lambda x, j, at: jnp.transpose(x[:, :, j])[at]                  # noqa: E731
+    st = tuple(rows(stage, i, index[:-1]) for i in range(n))                # (T-1, B) each
+    upt = tuple(rows(up, i, index[1:]) for i in range(n - 1))              # into step t+1
+    dnt = tuple(rows(down, i, index[1:]) for i in range(n - 1))
+    pdt = _packed_policy_dtype(n)
 
     def back(carry, xs):
         v_next, off = carry
-        i_t, i_t1 = xs
-        stage_t, up_t1, dn_t1 = row(st, i_t), row(upt, i_t1), row(dnt, i_t1)
-        go_up = jnp.concatenate([up_t1 + v_next[1:], inf_row], axis=0)      # i -> i+1
-        go_dn = jnp.concatenate([inf_row, dn_t1 + v_next[:-1]], axis=0)     # i -> i-1
-        m = jnp.minimum(v_next, jnp.minimum(go_dn, go_up))
-        choice = jnp.where(v_next == m, idx, jnp.where(go_dn == m, idx - 1, idx + 1))
-        v = stage_t + m
+        stage_t, up_t1, dn_t1 = xs
+        m, code = [], []
+        for i in range(n):
+            go_dn = dn_t1[i - 1] + v_next[i - 1] if i > 0 else None          # i -> i-1
+            go_up = up_t1[i] + v_next[i + 1] if i < n - 1 else None          # i -> i+1
+            mi = v_next[i]
+            if go_dn is not None:
+                mi = jnp.minimum(mi, go_dn)
+            if go_up is not None:
+                mi = jnp.minimum(mi, go_up)
+            # tie rule: stay, else down, else up (codes 0, 1, 2)
+            if go_dn is None:
+                ci = jnp.where(v_next[i] == mi, 0, 2)
+            elif go_up is None:
+                ci = jnp.where(v_next[i] == mi, 0, 1)
+            else:
+                ci = jnp.where(v_next[i] == mi, 0, jnp.where(go_dn == mi, 1, 2))
+            m.append(stage_t[i] + mi)
+            code.append(ci.astype(pdt) << (2 * i))
+        packed = code[0]
+        for c in code[1:]:
+            packed = packed | c
         if normalize:
-            v, mn = _split(v)
+            mn = m[0]
+            for x in m[1:]:
+                mn = jnp.minimum(mn, x)
+            mn = jnp.where(jnp.isfinite(mn), mn, jnp.zeros((), dtype))
+            m = [x - mn for x in m]
             off = off + mn
-        return (v, off), choice.astype(pdt)
+        return (tuple(m), off), packed
 
-    v_last = row(st, index[-1])
+    last = tuple(jnp.transpose(stage[:, :, i])[index[-1]] for i in range(n))   # (B,) each
     if normalize:
-        vn_last, off_last = _split(v_last)
+        mn = last[0]
+        for x in last[1:]:
+            mn = jnp.minimum(mn, x)
+        mn = jnp.where(jnp.isfinite(mn), mn, jnp.zeros((), dtype))
+        vn_last, off_last = tuple(x - mn for x in last), mn
     else:
-        vn_last, off_last = v_last, jnp.zeros((n_b,), dtype)
-    (v0, off0), policy = jax.lax.scan(back, (vn_last, off_last), (index[:-1], index[1:]),
-                                      reverse=True)                    # policy (T-1, N, B)
+        vn_last, off_last = last, jnp.zeros((n_b,), dtype)
+    (v0, off0), policy = jax.lax.scan(back, (vn_last, off_last), (st, upt, dnt),
+                                      reverse=True)                    # policy (T-1, B)
+    v0 = jnp.stack(v0)                                                   # (N, B)
     if initial_gear is None:
         g0 = jnp.argmin(v0, axis=0).astype(jnp.int32)
     else:
@@ -393,7 +421,8 @@ def solve_neighbour_batch(
         cost = cost + off0
 
     def fwd(x, pol_t):
-        x_next = jnp.take_along_axis(pol_t, x[None], axis=0)[0].astype(jnp.int32)
+        c = (pol_t.astype(jnp.int32) >> (2 * x)) & 3
+        x_next = x + jnp.where(c == 1, -1, jnp.where(c == 2, 1, 0))
         return x_next, x_next
 
     _, rest = jax.lax.scan(fwd, g0, policy)                            # (T-1, B)
@@ -402,6 +431,16 @@ def solve_neighbour_batch(
     gears = jnp.where(feasible[:, None], gears, gears[:, :1])
     n_shifts = jnp.sum(gears[:, 1:] != gears[:, :-1], axis=1).astype(jnp.int32)
     return DPSolution(cost=cost, gears=gears, n_shifts=n_shifts, feasible=feasible)
+
+
+def _packed_policy_dtype(n: int):
+    """The policy of one step and design packed into one integer, 2 bits per gear (0 stay,
+    1 down, 2 up): uint8 up to 4 gears, uint32 up to 16."""
+    if n <= 4:
+        return jnp.uint8
+    if n <= 16:
+        return jnp.uint32
+    raise ValueError(f"solve_neighbour_batch packs the policy of at most 16 gears, got {n}")
 
 
 def _minplus(a: Array, b: Array) -> Array:
