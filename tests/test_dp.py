@@ -316,6 +316,22 @@ def _neighbour_batch(rng, n, n_t, b, *, ties):
     return stage, up, down
 
 
+def _neighbour_equals_generic(stage, up, down, shift):
+    """The batched neighbour DP against the vmapped generic solver, bit for bit (cost, gears,
+    shift counts), in float64 and float32 and for every initial-gear rule; yields
+    ``(dtype, initial gear, solution)`` of each case for further checks."""
+    n = stage.shape[-1]
+    for dtype in (np.float64, np.float32):
+        for g0 in (0, n - 1, None):
+            nb = dp.solve_neighbour_batch(stage.astype(dtype), up.astype(dtype),
+                                          down.astype(dtype), initial_gear=g0)
+            ref = vsolve(stage.astype(dtype), shift.astype(dtype), g0)
+            np.testing.assert_array_equal(np.asarray(nb.cost), np.asarray(ref.cost))
+            np.testing.assert_array_equal(np.asarray(nb.gears), np.asarray(ref.gears))
+            np.testing.assert_array_equal(np.asarray(nb.n_shifts), np.asarray(ref.n_shifts))
+            yield dtype, g0, nb
+
+
 @pytest.mark.parametrize("n", [2, 3])
 def test_neighbour_batch_equals_solve_and_brute_force(n):
     """The batched neighbour DP is bit-identical to the vmapped generic solver on the
@@ -325,17 +341,10 @@ def test_neighbour_batch_equals_solve_and_brute_force(n):
     for ties in (False, True):
         stage, up, down = _neighbour_batch(rng, n, SHORT[n], 6, ties=ties)
         shift = np.asarray(jax.vmap(dp.neighbour_shift_cost)(up, down))
-        for dtype in (np.float64, np.float32):
-            for g0 in (0, n - 1, None):
-                nb = dp.solve_neighbour_batch(stage.astype(dtype), up.astype(dtype),
-                                              down.astype(dtype), initial_gear=g0)
-                ref = vsolve(stage.astype(dtype), shift.astype(dtype), g0)
-                np.testing.assert_array_equal(np.asarray(nb.cost), np.asarray(ref.cost))
-                np.testing.assert_array_equal(np.asarray(nb.gears), np.asarray(ref.gears))
-                np.testing.assert_array_equal(np.asarray(nb.n_shifts), np.asarray(ref.n_shifts))
-                if dtype is np.float64:
-                    for b in range(stage.shape[0]):
-                        assert_same(slice_sol(nb, b), ref_dp.brute_force(stage[b], shift[b], g0))
+        for dtype, g0, nb in _neighbour_equals_generic(stage, up, down, shift):
+            if dtype is np.float64:
+                for b in range(stage.shape[0]):
+                    assert_same(slice_sol(nb, b), ref_dp.brute_force(stage[b], shift[b], g0))
         assert not np.isfinite(float(nb.cost[-1])) and not bool(nb.feasible[-1])
         assert np.isfinite(np.asarray(nb.cost[:-1])).sum() >= 3
 
@@ -362,12 +371,7 @@ def test_neighbour_batch_packed_policy_more_gears(n):
     rng = np.random.default_rng(11 + n)
     stage, up, down = _neighbour_batch(rng, n, 40, 5, ties=True)
     shift = np.asarray(jax.vmap(dp.neighbour_shift_cost)(up, down))
-    for dtype in (np.float64, np.float32):
-        for g0 in (0, n - 1, None):
-            nb = dp.solve_neighbour_batch(stage.astype(dtype), up.astype(dtype),
-                                          down.astype(dtype), initial_gear=g0)
-            ref = vsolve(stage.astype(dtype), shift.astype(dtype), g0)
-            np.testing.assert_array_equal(np.asarray(nb.cost), np.asarray(ref.cost))
-            np.testing.assert_array_equal(np.asarray(nb.gears), np.asarray(ref.gears))
+    cases = list(_neighbour_equals_generic(stage, up, down, shift))      # asserts each case
+    nb = cases[-1][2]
     # the optimal sequences use every gear somewhere (the packing of the top gears is used)
     assert int(np.max(np.asarray(nb.gears))) == n - 1

@@ -20,6 +20,7 @@ from test_sweep import short_cycle
 
 
 def _cfg(cyc, extra=()):
+    """The 2GT with the analytic gearbox on a short cycle (``extra``: more overrides)."""
     c = compose(["+vehicle=leaf", "transmission=2gt", f"cycle.name={cyc}", *extra])
     c["sweep"]["precision"] = "float64"
     return c
@@ -76,8 +77,11 @@ def test_exported_kernel_equals_plain_kernel_and_loads_without_tracing(cyc, expo
     assert sorted(export_dir.glob("*.jaxexport")) == files
 
 
+FIXED = ["gearbox=fixed_efficiency"]         # quick to compile: the export mechanics only
+
+
 def test_exported_simulation_equals_simulate_design(cyc, export_dir):
-    problem, _ = build_problem(_cfg(cyc))
+    problem, _ = build_problem(_cfg(cyc, FIXED))
     teeth = jnp.asarray(TEETH[0])
     r0, ts0 = codesign.simulate_design(problem, teeth)
     r1, ts1 = exported.simulate_design(problem, teeth)
@@ -111,6 +115,7 @@ def test_key_follows_what_shapes_the_program(cyc, monkeypatch):
     assert key(problem) != base
 
 
+@pytest.mark.slow
 def test_key_is_the_same_in_a_new_process(cyc):
     code = ("import sys; sys.path.insert(0, %r); import jax; jax.config.update('jax_enable_x64', True);"
             "import jax.numpy as jnp, numpy as np; from evtx_jax.app import exported;"
@@ -124,7 +129,7 @@ def test_key_is_the_same_in_a_new_process(cyc):
 
 
 def test_damaged_file_is_traced_again(cyc, export_dir, monkeypatch):
-    problem, _ = build_problem(_cfg(cyc))
+    problem, _ = build_problem(_cfg(cyc, FIXED))
     want = codesign.result_fields(_plain(problem, TEETH))
     chunks._evaluate_chunk(problem, jnp.asarray(TEETH))
     (f,) = export_dir.glob("sweep_kernel-*.jaxexport")
@@ -140,13 +145,13 @@ def test_other_versions_are_pruned_and_cache_off_writes_nothing(cyc, export_dir,
                                                                 tmp_path):
     stale = export_dir / "sweep_kernel-000000000000-abc.jaxexport"
     stale.write_bytes(b"x")
-    problem, _ = build_problem(_cfg(cyc))
+    problem, _ = build_problem(_cfg(cyc, FIXED))
     chunks._evaluate_chunk(problem, jnp.asarray(TEETH))
     assert not stale.exists() and len(list(export_dir.glob("*.jaxexport"))) == 1
     # the compilation cache switched off: the plain path, no file
     chunks.enable_compile_cache(False)
     assert exported.export_dir() is None
     monkeypatch.setattr(exported, "_LOADED", {})
-    other, _ = build_problem(_cfg(cyc, ["gearbox.immersion=all_gears"]))
+    other, _ = build_problem(_cfg(cyc, FIXED + ["vehicle.mass_kg=1700"]))
     chunks._evaluate_chunk(other, jnp.asarray(TEETH))
     assert len(list(export_dir.glob("*.jaxexport"))) == 1
