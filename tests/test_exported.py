@@ -30,7 +30,7 @@ def _cfg(cyc, extra=()):
 def export_dir(tmp_path, monkeypatch):
     """A private export directory, nothing loaded in memory before or after."""
     monkeypatch.setattr(exported, "_DIR", [None])
-    monkeypatch.setattr(exported, "_LOADED", {})
+    monkeypatch.setattr(exported, "_LOADED", exported.OrderedDict())
     monkeypatch.setattr(exported, "_MEMO", {})
     return exported.set_export_dir(tmp_path / "exported")
 
@@ -61,7 +61,7 @@ def test_exported_kernel_equals_plain_kernel_and_loads_without_tracing(cyc, expo
     files = sorted(export_dir.glob("sweep_kernel-*.jaxexport"))
     assert len(files) == 1
     # a "new process": nothing in memory, and tracing forbidden
-    monkeypatch.setattr(exported, "_LOADED", {})
+    monkeypatch.setattr(exported, "_LOADED", exported.OrderedDict())
     monkeypatch.setattr(exported, "_MEMO", {})
 
     def no_trace(*a, **k):
@@ -134,7 +134,7 @@ def test_damaged_file_is_traced_again(cyc, export_dir, monkeypatch):
     chunks._evaluate_chunk(problem, jnp.asarray(TEETH))
     (f,) = export_dir.glob("sweep_kernel-*.jaxexport")
     f.write_bytes(b"not an exported kernel")
-    monkeypatch.setattr(exported, "_LOADED", {})
+    monkeypatch.setattr(exported, "_LOADED", exported.OrderedDict())
     got = codesign.result_fields(chunks._evaluate_chunk(problem, jnp.asarray(TEETH)))
     for k in want:
         np.testing.assert_array_equal(np.asarray(got[k]), np.asarray(want[k]), err_msg=k)
@@ -151,7 +151,7 @@ def test_other_versions_are_pruned_and_cache_off_writes_nothing(cyc, export_dir,
     # the compilation cache switched off: the plain path, no file
     chunks.enable_compile_cache(False)
     assert exported.export_dir() is None
-    monkeypatch.setattr(exported, "_LOADED", {})
+    monkeypatch.setattr(exported, "_LOADED", exported.OrderedDict())
     other, _ = build_problem(_cfg(cyc, FIXED + ["vehicle.mass_kg=1700"]))
     chunks._evaluate_chunk(other, jnp.asarray(TEETH))
     assert len(list(export_dir.glob("*.jaxexport"))) == 1

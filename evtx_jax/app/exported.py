@@ -33,6 +33,7 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
+from collections import OrderedDict
 from importlib import metadata
 from pathlib import Path
 
@@ -44,7 +45,8 @@ __all__ = ["set_export_dir", "export_dir", "cached_call", "simulate_design", "so
            "kernel_key"]
 
 _DIR: list = [None]                 # the directory of the exported kernels (None: off)
-_LOADED: dict = {}                  # key -> jitted call of the deserialized kernel
+_LOADED: "OrderedDict[str, object]" = OrderedDict()   # key -> jitted call (most recent last)
+_MAX_LOADED = 24                    # a multirun in one process keeps the newest ones
 _MEMO: dict = {}                    # name -> (memo object, last argument's aval, extra, key)
 _SOURCE: list = [None]
 _PRUNED: list = [None]
@@ -204,6 +206,10 @@ def cached_call(name: str, fn, *args, extra=(), memo=None):
     if call is None:
         call = _load_or_export(name, fn, key, is_arr, static, treedef, arrays)
         _LOADED[key] = call
+        while len(_LOADED) > _MAX_LOADED:
+            _LOADED.popitem(last=False)
+    else:
+        _LOADED.move_to_end(key)
     return call(*arrays)
 
 
