@@ -155,3 +155,19 @@ def test_other_versions_are_pruned_and_cache_off_writes_nothing(cyc, export_dir,
     other, _ = build_problem(_cfg(cyc, FIXED + ["vehicle.mass_kg=1700"]))
     chunks._evaluate_chunk(other, jnp.asarray(TEETH))
     assert len(list(export_dir.glob("*.jaxexport"))) == 1
+
+
+def test_unkeyable_calls_take_the_plain_path(export_dir):
+    """A static field holding a function (its repr is an address) or a non-plain leaf cannot
+    be keyed alike in another process: the plain ``filter_jit`` path, no file."""
+    import equinox as eqx
+
+    class Scaled(eqx.Module):
+        fn: object = eqx.field(static=True)
+        x: jax.Array
+
+    m = Scaled(jnp.sin, jnp.arange(3.0))
+    assert exported.kernel_key("k", (m,)) is None
+    out = exported.cached_call("unkeyable", lambda s: {"y": s.fn(s.x)}, m)
+    np.testing.assert_allclose(np.asarray(out["y"]), np.sin(np.arange(3.0)))
+    assert not list(export_dir.glob("*.jaxexport"))

@@ -53,7 +53,9 @@ def enable_compile_cache(enabled: bool = True, cache_dir: str | Path | None = No
     ``cache_dir`` (``sweep.compile_cache_dir``; default :func:`default_cache_dir`), so that a
     repeated command loads its compiled kernels instead of compiling them again. Every
     compilation is cached (no minimum compile time): the small eager ones of the problem
-    building add up too. Returns the directory, or ``None`` when switched off."""
+    building add up too. The traced kernels are kept beside it, in ``<dir>/exported``
+    (:mod:`evtx_jax.app.exported`), so a repeated command does not trace them again either.
+    Returns the directory, or ``None`` when switched off (both caches)."""
     if not enabled:
         exported.set_export_dir(None)
         return None

@@ -99,16 +99,20 @@ def source_digest() -> str:
 
 def kernel_key(name: str, args: tuple, extra=()) -> tuple[str, list, list, object] | None:
     """``(key, is_array flags, static leaves, treedef)`` of a call, or ``None`` when a
-    non-array leaf is not a plain value (its value could not be keyed)."""
+    non-array leaf is not a plain value, or a static field prints an object's address (a
+    function, say): neither could be keyed the same way in another process."""
     leaves, treedef = jax.tree_util.tree_flatten(args)
     is_arr = [eqx.is_array(x) for x in leaves]
     static = [None if a else x for x, a in zip(leaves, is_arr)]
     if any(not a and not isinstance(x, _STATIC_TYPES) for x, a in zip(leaves, is_arr)):
         return None
+    tree = str(treedef)
+    if " at 0x" in tree:
+        return None
     avals = [_aval(x) if a else None for x, a in zip(leaves, is_arr)]
     h = hashlib.sha256()
     h.update(repr((name, source_digest(), bool(jax.config.jax_enable_x64),
-                   jax.default_backend(), jax.device_count(), str(treedef),
+                   jax.default_backend(), jax.device_count(), tree,
                    [repr(s) for s in static], avals, extra)).encode())
     return h.hexdigest(), is_arr, static, treedef
 

@@ -37,8 +37,8 @@ from evtx_jax.app.outputs import (DesignsWriter, best_block, designs_filename, d
                                   device_description, json_safe, print_summary,
                                   read_design_columns, write_timeseries)
 from evtx_jax.app.shards import SHARD_FILE, parse_shard, shard_rows, write_shard_file
-from evtx_jax.codesign.prefilter import prefilter_lossless
 from evtx_jax.app.exported import simulate_design
+from evtx_jax.codesign.prefilter import prefilter_lossless
 from evtx_jax.codesign.problem import DesignResult, result_fields
 from evtx_jax.units import J_TO_KWH
 
