@@ -14,7 +14,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from evtx_jax.app.config import CONF_DIR
-from evtx_jax.app.errors import check_run_dir_overrides, cli_errors
+from evtx_jax.app.errors import check_run_dir_overrides, cli_errors, fast_exit
 
 
 @hydra.main(config_path=str(CONF_DIR), config_name="evaluate", version_base="1.3")
@@ -29,7 +29,8 @@ def _hydra_main(cfg: DictConfig):
 def main():
     with cli_errors():
         check_run_dir_overrides(sys.argv[1:])
-    return _hydra_main()
+    _hydra_main()
+    fast_exit(0)        # everything is written: skip the interpreter's teardown
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from evtx_jax.app.config import CONF_DIR
-from evtx_jax.app.errors import check_run_dir_overrides, cli_errors
+from evtx_jax.app.errors import check_run_dir_overrides, cli_errors, fast_exit
 from evtx_jax.app.outputs import write_error_summary
 
 
@@ -43,7 +43,8 @@ def _hydra_main(cfg: DictConfig):
 def main():
     with cli_errors():
         check_run_dir_overrides(sys.argv[1:])
-    return _hydra_main()
+    _hydra_main()
+    fast_exit(0)        # everything is written: skip the interpreter's teardown
 
 
 if __name__ == "__main__":

@@ -120,3 +120,22 @@ def test_bad_input_stops_with_clear_message(tmp_path, args, words):
     for w in words:
         assert w in r.stderr
     assert "Traceback" not in r.stderr
+
+
+def test_fast_exit_flushes_logs_and_streams(tmp_path):
+    """``fast_exit`` leaves without the interpreter's teardown but after the log file and
+    the standard streams are flushed; ``EVTX_JAX_FAST_EXIT=0`` keeps the normal exit."""
+    import subprocess
+    import sys
+
+    log = tmp_path / "job.log"
+    code = ("import logging, sys; from evtx_jax.app.errors import fast_exit;"
+            f"logging.basicConfig(filename={str(log)!r}, level=logging.INFO);"
+            "logging.info('last line'); sys.stdout.write('unflushed'); fast_exit(3);"
+            "print('after')")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert p.returncode == 3 and p.stdout == "unflushed"
+    assert log.read_text().strip().endswith("last line")
+    env = dict(__import__("os").environ, EVTX_JAX_FAST_EXIT="0")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert p.returncode == 0 and p.stdout == "unflushedafter\n"

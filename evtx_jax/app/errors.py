@@ -26,6 +26,7 @@ from evtx_jax.app.config import ConfigError, ConfigWarning
 from evtx_jax.powertrain.cycles import CycleError
 
 __all__ = ["USER_ERRORS", "EXIT_USER_ERROR", "format_error", "debug_enabled", "cli_errors",
+           "fast_exit",
            "check_run_dir_overrides"]
 
 EXIT_USER_ERROR = 2
@@ -92,3 +93,24 @@ def check_run_dir_overrides(argv: list[str]) -> None:
                 raise ConfigError(key, value, f"{q} is a file, not a directory")
             if not os.access(q, os.W_OK | os.X_OK):
                 raise ConfigError(key, value, f"cannot be written (no write permission in {q})")
+
+
+def fast_exit(code: int = 0) -> None:
+    """End a command that has written everything: flush the logs and the standard streams,
+    then leave without the interpreter's teardown (``os._exit``). Tearing down JAX's
+    runtime and the module graph took 0.6-0.8 s of every command on the development VM
+    (``python -c "import jax ..."``: 1.96 s wall against 1.0 s of work). Every output is
+    written and closed before (``with`` blocks, ``write_text``; the logs by
+    ``logging.shutdown()`` here). ``EVTX_JAX_FAST_EXIT=0`` keeps the normal exit (profilers,
+    coverage and ``atexit`` hooks need it)."""
+    import logging
+
+    if os.environ.get("EVTX_JAX_FAST_EXIT", "1") == "0":
+        return
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code)
