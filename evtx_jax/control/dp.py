@@ -193,6 +193,15 @@ def _split(v: Array) -> tuple[Array, Array]:
     return v - mn, mn
 
 
+def _split_rows(rows: tuple[Array, ...]) -> tuple[tuple[Array, ...], Array]:
+    """:func:`_split` of per-gear rows (one (B,) array per gear, no stacking)."""
+    mn = rows[0]
+    for x in rows[1:]:
+        mn = jnp.minimum(mn, x)
+    mn = jnp.where(jnp.isfinite(mn), mn, jnp.zeros((), mn.dtype))
+    return tuple(x - mn for x in rows), mn
+
+
 def _policy_dtype(n: int):
     return jnp.int8 if n <= 127 else jnp.int32
 
@@ -380,33 +389,22 @@ def solve_neighbour_batch(
             if go_up is not None:
                 mi = jnp.minimum(mi, go_up)
             # tie rule: stay, else down, else up (codes 0, 1, 2)
-            if go_dn is None:
-                ci = jnp.where(v_next[i] == mi, 0, 2)
-            elif go_up is None:
-                ci = jnp.where(v_next[i] == mi, 0, 1)
-            else:
-                ci = jnp.where(v_next[i] == mi, 0, jnp.where(go_dn == mi, 1, 2))
+            moved = 1 if go_up is None else 2 if go_dn is None else jnp.where(go_dn == mi, 1, 2)
+            ci = jnp.where(v_next[i] == mi, 0, moved)
             m.append(stage_t[i] + mi)
             code.append(ci.astype(pdt) << (2 * i))
         packed = code[0]
         for c in code[1:]:
             packed = packed | c
+        m = tuple(m)
         if normalize:
-            mn = m[0]
-            for x in m[1:]:
-                mn = jnp.minimum(mn, x)
-            mn = jnp.where(jnp.isfinite(mn), mn, jnp.zeros((), dtype))
-            m = [x - mn for x in m]
+            m, mn = _split_rows(m)
             off = off + mn
-        return (tuple(m), off), packed
+        return (m, off), packed
 
     last = tuple(jnp.transpose(stage[:, :, i])[index[-1]] for i in range(n))   # (B,) each
     if normalize:
-        mn = last[0]
-        for x in last[1:]:
-            mn = jnp.minimum(mn, x)
-        mn = jnp.where(jnp.isfinite(mn), mn, jnp.zeros((), dtype))
-        vn_last, off_last = tuple(x - mn for x in last), mn
+        vn_last, off_last = _split_rows(last)
     else:
         vn_last, off_last = last, jnp.zeros((n_b,), dtype)
     (v0, off0), policy = jax.lax.scan(back, (vn_last, off_last), (st, upt, dnt),
