@@ -48,13 +48,13 @@ def _plain(problem, teeth):
     import equinox as eqx
 
     rest = eqx.tree_at(lambda p: p.cycle, problem, None)
-    return chunks._kernel(problem.cycle)(rest, jnp.asarray(teeth))
+    return chunks._kernel(problem.cycle)[1](rest, jnp.asarray(teeth))
 
 
 def test_exported_kernel_equals_plain_kernel_and_loads_without_tracing(cyc, export_dir,
                                                                        monkeypatch):
     problem, _ = build_problem(_cfg(cyc))
-    want = codesign.result_fields(_plain(problem, TEETH))
+    want = _plain(problem, TEETH)
     got = codesign.result_fields(chunks._evaluate_chunk(problem, jnp.asarray(TEETH)))
     for k in want:
         np.testing.assert_array_equal(np.asarray(got[k]), np.asarray(want[k]), err_msg=k)
@@ -130,7 +130,7 @@ def test_key_is_the_same_in_a_new_process(cyc):
 
 def test_damaged_file_is_traced_again(cyc, export_dir, monkeypatch):
     problem, _ = build_problem(_cfg(cyc, FIXED))
-    want = codesign.result_fields(_plain(problem, TEETH))
+    want = _plain(problem, TEETH)
     chunks._evaluate_chunk(problem, jnp.asarray(TEETH))
     (f,) = export_dir.glob("sweep_kernel-*.jaxexport")
     f.write_bytes(b"not an exported kernel")

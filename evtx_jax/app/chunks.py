@@ -94,43 +94,40 @@ def _cycle_key(cycle) -> tuple:
 
 
 def _kernel(cycle):
-    """The compiled chunk evaluation for one drive cycle.
+    """The chunk evaluation for one drive cycle: ``(plain, jitted)``, the plain function
+    ``(rest, teeth) -> result fields`` and its ``filter_jit``.
 
     The cycle is a compile-time constant of the kernel (everything else of the problem is
     traced): XLA then folds the design-independent parts of the backward model (road-load
     terms, the wheel-speed interpolation weights of the gearbox tables, the step -> point
     index of the DP) into constants, which made a 2GT chunk ~18 % faster than with the cycle
     traced (benchmarks/README.md). New vehicle, motor or gearbox values of the same
-    structure reuse the kernel; a new cycle gets its own (a few are kept)."""
+    structure reuse the kernel; a new cycle gets its own (a few are kept). The two functions
+    are the same objects for every chunk of a cycle, so the exported path's fallback (and
+    its trace cache) is this one ``filter_jit``."""
     key = _cycle_key(cycle)
-    fn = _KERNELS.get(key)
-    if fn is None:
-        @eqx.filter_jit
-        def fn(rest: Problem, teeth: Int[Array, "c N1"]) -> DesignResult:
+    fns = _KERNELS.get(key)
+    if fns is None:
+        def plain(rest: Problem, teeth: Int[Array, "c N1"]) -> dict:
             problem = eqx.tree_at(lambda p: p.cycle, rest, cycle, is_leaf=lambda x: x is None)
-            return evaluate_batch(problem, teeth)
-        _KERNELS[key] = fn
+            return result_fields(evaluate_batch(problem, teeth))
+        fns = (plain, eqx.filter_jit(plain))
+        _KERNELS[key] = fns
         while len(_KERNELS) > _MAX_KERNELS:
             _KERNELS.popitem(last=False)
     else:
         _KERNELS.move_to_end(key)
-    return fn
+    return fns
 
 
 def _evaluate_chunk(problem: Problem, teeth: Int[Array, "c N1"]) -> DesignResult:
-    """``evaluate_batch(problem, teeth)`` through the cycle's compiled kernel, kept across
-    processes by :mod:`evtx_jax.app.exported` when the compilation cache is on (one device)."""
+    """``evaluate_batch(problem, teeth)`` through the cycle's kernel: kept across processes
+    by :mod:`evtx_jax.app.exported` when the compilation cache is on (one device), else (and
+    for a problem that cannot be keyed) its in-process ``filter_jit``."""
     rest = eqx.tree_at(lambda p: p.cycle, problem, None)
-    cycle = problem.cycle
-    if exported.export_dir() is None or jax.device_count() > 1:
-        return _kernel(cycle)(rest, teeth)
-
-    def kernel(rest, teeth):
-        full = eqx.tree_at(lambda p: p.cycle, rest, cycle, is_leaf=lambda x: x is None)
-        return result_fields(evaluate_batch(full, teeth))
-
-    out = exported.cached_call("sweep_kernel", kernel, rest, teeth, extra=_cycle_key(cycle),
-                               memo=problem)
+    plain, jitted = _kernel(problem.cycle)
+    out = exported.cached_call("sweep_kernel", plain, rest, teeth, extra=_cycle_key(problem.cycle),
+                               memo=problem, fallback=jitted)
     return DesignResult(**out)
 
 

@@ -178,19 +178,21 @@ def _prune(directory: Path, tag: str) -> None:
             f.unlink(missing_ok=True)
 
 
-def cached_call(name: str, fn, *args, extra=(), memo=None):
+def cached_call(name: str, fn, *args, extra=(), memo=None, fallback=None):
     """``fn(*args)`` through an exported kernel kept across processes (module docstring).
 
     ``fn`` must be traceable with the arrays of ``args`` as its only traced inputs and
-    return built-in containers of arrays. Falls back to ``eqx.filter_jit(fn)(*args)`` when
-    the export cache is off or the call cannot be keyed.
+    return built-in containers of arrays. Falls back to ``fallback(*args)`` (default: one
+    ``eqx.filter_jit(fn)`` per function) when the export cache is off, on several devices,
+    or when the call cannot be keyed.
 
     ``memo``: an immutable object (an ``equinox.Module``) that every argument but the last
     is derived from, with ``extra``: repeated calls with the same object and the same shape
     and dtype of the last argument reuse the key (a chunk loop calls once per chunk; the
     key itself takes ~1 ms)."""
+    plain = fallback if fallback is not None else _jitted(fn)
     if _DIR[0] is None or jax.device_count() > 1 or not _serialization_available():
-        return _jitted(fn)(*args)
+        return plain(*args)
     k = None
     if memo is not None:
         last = _aval(args[-1]) if eqx.is_array(args[-1]) else None
@@ -200,7 +202,7 @@ def cached_call(name: str, fn, *args, extra=(), memo=None):
     if k is None:
         k = kernel_key(name, args, extra)
         if k is None:
-            return _jitted(fn)(*args)
+            return plain(*args)
         if memo is not None:
             _MEMO[name] = (memo, last, extra, k)
     key, is_arr, static, treedef = k
@@ -219,7 +221,9 @@ def cached_call(name: str, fn, *args, extra=(), memo=None):
 
 def _jitted(fn):
     """``eqx.filter_jit(fn)``, one wrapper per function (its trace cache lives there)."""
-    return _JITTED.setdefault(fn, eqx.filter_jit(fn))
+    if fn not in _JITTED:
+        _JITTED[fn] = eqx.filter_jit(fn)
+    return _JITTED[fn]
 
 
 _JITTED: dict = {}

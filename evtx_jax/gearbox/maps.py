@@ -23,7 +23,9 @@ def _map_losses_fn(gb, ratios, fd, gear, w, t):
 def _jit_call(name, fn, *args):
     """The default ``call`` of the maps: ``eqx.filter_jit(fn)(*args)`` (the application
     passes :func:`evtx_jax.app.exported.cached_call`, the same kernel kept across processes)."""
-    return _JITTED.setdefault(fn, eqx.filter_jit(fn))(*args)
+    if fn not in _JITTED:
+        _JITTED[fn] = eqx.filter_jit(fn)
+    return _JITTED[fn](*args)
 
 
 _JITTED: dict = {}
