@@ -154,9 +154,8 @@ def _load_or_export(name, fn, key, is_arr, static, treedef, arrays):
         except Exception:               # truncated or from another jax: trace again
             exp = None
     if exp is None:
-        specs = [jax.ShapeDtypeStruct(np.shape(x), jax.dtypes.canonicalize_dtype(x.dtype),
-                                      weak_type=bool(getattr(x, "weak_type", False)))
-                 for x in arrays]
+        specs = [jax.ShapeDtypeStruct(shape, dtype, weak_type=weak)
+                 for shape, dtype, weak in map(_aval, arrays)]      # as the key saw them
         exp = export.export(jax.jit(_flat_function(fn, is_arr, static, treedef)))(*specs)
         try:
             _write_atomic(path, exp.serialize())
