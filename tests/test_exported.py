@@ -48,7 +48,8 @@ def _plain(problem, teeth):
     import equinox as eqx
 
     rest = eqx.tree_at(lambda p: p.cycle, problem, None)
-    return chunks._kernel(problem.cycle)[1](rest, jnp.asarray(teeth))
+    k = chunks._kernel(problem.cycle)
+    return k.solve_jit(rest, k.points_jit(rest, jnp.asarray(teeth)))
 
 
 def test_exported_kernel_equals_plain_kernel_and_loads_without_tracing(cyc, export_dir,
@@ -58,15 +59,16 @@ def test_exported_kernel_equals_plain_kernel_and_loads_without_tracing(cyc, expo
     got = codesign.result_fields(chunks._evaluate_chunk(problem, jnp.asarray(TEETH)))
     for k in want:
         np.testing.assert_array_equal(np.asarray(got[k]), np.asarray(want[k]), err_msg=k)
-    files = sorted(export_dir.glob("sweep_kernel-*.jaxexport"))
-    assert len(files) == 1
+    files = sorted(export_dir.glob("sweep_*.jaxexport"))
+    assert [f.name.split("-")[0] for f in files] == ["sweep_points", "sweep_solve"]
     # a "new process": nothing in memory, and tracing forbidden
     monkeypatch.setattr(exported, "_LOADED", exported.OrderedDict())
     monkeypatch.setattr(exported, "_MEMO", {})
 
     def no_trace(*a, **k):
         raise AssertionError("traced again")
-    monkeypatch.setattr(chunks, "evaluate_batch", no_trace)
+    monkeypatch.setattr(chunks, "point_costs_batch", no_trace)
+    monkeypatch.setattr(chunks, "solve_point_costs", no_trace)
     monkeypatch.setattr(jax.export, "export", no_trace)
     again = codesign.result_fields(chunks._evaluate_chunk(problem, jnp.asarray(TEETH)))
     for k in want:
@@ -132,7 +134,7 @@ def test_damaged_file_is_traced_again(cyc, export_dir, monkeypatch):
     problem, _ = build_problem(_cfg(cyc, FIXED))
     want = _plain(problem, TEETH)
     chunks._evaluate_chunk(problem, jnp.asarray(TEETH))
-    (f,) = export_dir.glob("sweep_kernel-*.jaxexport")
+    (f,) = export_dir.glob("sweep_solve-*.jaxexport")
     f.write_bytes(b"not an exported kernel")
     monkeypatch.setattr(exported, "_LOADED", exported.OrderedDict())
     got = codesign.result_fields(chunks._evaluate_chunk(problem, jnp.asarray(TEETH)))
@@ -143,18 +145,18 @@ def test_damaged_file_is_traced_again(cyc, export_dir, monkeypatch):
 
 def test_other_versions_are_pruned_and_cache_off_writes_nothing(cyc, export_dir, monkeypatch,
                                                                 tmp_path):
-    stale = export_dir / "sweep_kernel-000000000000-abc.jaxexport"
+    stale = export_dir / "sweep_points-000000000000-abc.jaxexport"
     stale.write_bytes(b"x")
     problem, _ = build_problem(_cfg(cyc, FIXED))
     chunks._evaluate_chunk(problem, jnp.asarray(TEETH))
-    assert not stale.exists() and len(list(export_dir.glob("*.jaxexport"))) == 1
+    assert not stale.exists() and len(list(export_dir.glob("*.jaxexport"))) == 2
     # the compilation cache switched off: the plain path, no file
     chunks.enable_compile_cache(False)
     assert exported.export_dir() is None
     monkeypatch.setattr(exported, "_LOADED", exported.OrderedDict())
     other, _ = build_problem(_cfg(cyc, FIXED + ["vehicle.mass_kg=1700"]))
     chunks._evaluate_chunk(other, jnp.asarray(TEETH))
-    assert len(list(export_dir.glob("*.jaxexport"))) == 1
+    assert len(list(export_dir.glob("*.jaxexport"))) == 2
 
 
 def test_unkeyable_calls_take_the_plain_path(export_dir):

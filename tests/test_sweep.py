@@ -66,27 +66,33 @@ def test_chunk_kernel_traces_once_per_shape(cyc, monkeypatch):
     """The sweep's chunk kernel is traced (and compiled) once per chunk shape: not per chunk,
     not for the padded last chunk, not for new parameter values of the same structure."""
     shapes = []
-    real = chunks.evaluate_batch
+    real = chunks.point_costs_batch, chunks.solve_point_costs
 
     def counted(problem, teeth):                      # runs only while jax traces
-        shapes.append(tuple(teeth.shape))
-        return real(problem, teeth)
+        shapes.append(("points", tuple(teeth.shape)))
+        return real[0](problem, teeth)
 
-    monkeypatch.setattr(chunks, "evaluate_batch", counted)
+    def counted_solve(problem, pc):
+        shapes.append(("solve", int(pc["cost"].shape[0])))
+        return real[1](problem, pc)
+
+    monkeypatch.setattr(chunks, "point_costs_batch", counted)
+    monkeypatch.setattr(chunks, "solve_point_costs", counted_solve)
     # the in-process kernel (the kernels exported across processes: tests/test_exported.py)
     monkeypatch.setattr(chunks.exported, "_DIR", [None])
     over = ["transmission=fgt", f"cycle.name={cyc}", "gearbox=fixed_efficiency"]
     problem, _ = build_problem(cfg_for(over))
     teeth = np.array([[k, 74] for k in range(31, 48)])          # 17 designs
     r1 = chunks.evaluate_designs(problem, teeth, chunk_size=7)  # 3 chunks, the last padded
-    assert shapes == [(7, 2)]
+    once = [("points", (7, 2)), ("solve", 7)]        # the two stages of the kernel
+    assert shapes == once
     chunks.evaluate_designs(problem, teeth[:10], chunk_size=7)
     heavier, _ = build_problem(cfg_for(over + ["vehicle.mass_kg=1700", "gearbox.efficiency=0.95"]))
     r2 = chunks.evaluate_designs(heavier, teeth, chunk_size=7)
-    assert shapes == [(7, 2)]                         # new values, same shapes: no retrace
+    assert shapes == once                             # new values, same shapes: no retrace
     assert np.all(r2.energy > r1.energy)              # ... and the new values were used
     chunks.evaluate_designs(problem, teeth, chunk_size=5)
-    assert shapes == [(7, 2), (5, 2)]
+    assert shapes == once + [("points", (5, 2)), ("solve", 5)]
 
 
 def test_all_infeasible_design_is_inf_never_nan(cyc):

@@ -23,6 +23,7 @@ import sys
 import time
 from collections import OrderedDict
 from pathlib import Path
+from typing import Callable, NamedTuple
 
 import equinox as eqx
 import jax
@@ -32,7 +33,8 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from jaxtyping import Array, Int
 
 from evtx_jax.app import exported
-from evtx_jax.codesign.problem import DesignResult, Problem, evaluate_batch, result_fields
+from evtx_jax.codesign.problem import (DesignResult, Problem, point_costs_batch, result_fields,
+                                      solve_point_costs)
 
 __all__ = ["evaluate_designs", "iter_chunks", "design_sharding", "time_compile", "Progress",
            "enable_compile_cache", "default_cache_dir"]
@@ -93,25 +95,45 @@ def _cycle_key(cycle) -> tuple:
     return key
 
 
-def _kernel(cycle):
-    """The chunk evaluation for one drive cycle: ``(plain, jitted)``, the plain function
-    ``(rest, teeth) -> result fields`` and its ``filter_jit``.
+class _Kernel(NamedTuple):
+    """The chunk evaluation of one drive cycle as two stages, each a plain function and its
+    ``filter_jit``: ``points(rest, teeth) -> point costs`` and ``solve(rest, point costs) ->
+    result fields``."""
 
-    The cycle is a compile-time constant of the kernel (everything else of the problem is
-    traced): XLA then folds the design-independent parts of the backward model (road-load
-    terms, the wheel-speed interpolation weights of the gearbox tables, the step -> point
-    index of the DP) into constants, which made a 2GT chunk ~18 % faster than with the cycle
-    traced (benchmarks/README.md). New vehicle, motor or gearbox values of the same
-    structure reuse the kernel; a new cycle gets its own (a few are kept). The two functions
-    are the same objects for every chunk of a cycle, so the exported path's fallback (and
-    its trace cache) is this one ``filter_jit``."""
+    points: Callable
+    points_jit: Callable
+    solve: Callable
+    solve_jit: Callable
+
+
+def _kernel(cycle) -> _Kernel:
+    """The chunk evaluation for one drive cycle (:class:`_Kernel`): the point costs
+    (:func:`~evtx_jax.codesign.problem.point_costs_batch`) and the gear DP with the results
+    (:func:`~evtx_jax.codesign.problem.solve_point_costs`) compiled as two kernels.
+
+    Two kernels, not one: compiled as one program, XLA:CPU ran the 2GT chunk ~1.4x slower
+    (interleaved A/B in one process, docs/architecture.md), so the point costs are
+    materialised between two calls. The cycle is a compile-time constant of both (everything
+    else of the problem is traced): XLA then folds the design-independent parts of the
+    backward model (road-load terms, the wheel-speed interpolation weights of the gearbox
+    tables, the step -> point index of the DP) into constants, which made a 2GT chunk ~18 %
+    faster than with the cycle traced (benchmarks/README.md). New vehicle, motor or gearbox
+    values of the same structure reuse the kernels; a new cycle gets its own (a few are
+    kept). The functions are the same objects for every chunk of a cycle, so the exported
+    path's fallbacks (and their trace caches) are these ``filter_jit``s."""
     key = _cycle_key(cycle)
     fns = _KERNELS.get(key)
     if fns is None:
-        def plain(rest: Problem, teeth: Int[Array, "c N1"]) -> dict:
-            problem = eqx.tree_at(lambda p: p.cycle, rest, cycle, is_leaf=lambda x: x is None)
-            return result_fields(evaluate_batch(problem, teeth))
-        fns = (plain, eqx.filter_jit(plain))
+        def with_cycle(rest: Problem) -> Problem:
+            return eqx.tree_at(lambda p: p.cycle, rest, cycle, is_leaf=lambda x: x is None)
+
+        def points(rest: Problem, teeth: Int[Array, "c N1"]) -> dict:
+            return point_costs_batch(with_cycle(rest), teeth)
+
+        def solve(rest: Problem, pc: dict) -> dict:
+            return result_fields(solve_point_costs(with_cycle(rest), pc))
+
+        fns = _Kernel(points, eqx.filter_jit(points), solve, eqx.filter_jit(solve))
         _KERNELS[key] = fns
         while len(_KERNELS) > _MAX_KERNELS:
             _KERNELS.popitem(last=False)
@@ -121,13 +143,16 @@ def _kernel(cycle):
 
 
 def _evaluate_chunk(problem: Problem, teeth: Int[Array, "c N1"]) -> DesignResult:
-    """``evaluate_batch(problem, teeth)`` through the cycle's kernel: kept across processes
-    by :mod:`evtx_jax.app.exported` when the compilation cache is on (one device), else (and
-    for a problem that cannot be keyed) its in-process ``filter_jit``."""
+    """``evaluate_batch(problem, teeth)`` through the cycle's two kernels: kept across
+    processes by :mod:`evtx_jax.app.exported` when the compilation cache is on (one
+    device), else (and for a problem that cannot be keyed) their in-process ``filter_jit``."""
     rest = eqx.tree_at(lambda p: p.cycle, problem, None)
-    plain, jitted = _kernel(problem.cycle)
-    out = exported.cached_call("sweep_kernel", plain, rest, teeth, extra=_cycle_key(problem.cycle),
-                               memo=problem, fallback=jitted)
+    k = _kernel(problem.cycle)
+    extra = _cycle_key(problem.cycle)
+    pc = exported.cached_call("sweep_points", k.points, rest, teeth, extra=extra, memo=problem,
+                              fallback=k.points_jit)
+    out = exported.cached_call("sweep_solve", k.solve, rest, pc, extra=extra, memo=problem,
+                               fallback=k.solve_jit)
     return DesignResult(**out)
 
 

@@ -123,6 +123,13 @@ def _aval(x) -> tuple:
             bool(getattr(x, "weak_type", False)))
 
 
+def _last_signature(x) -> tuple:
+    """The tree of ``x`` with the aval of each array leaf and the value of each other leaf:
+    what the memo of :func:`cached_call` compares (cheap for a handful of leaves)."""
+    leaves, treedef = jax.tree_util.tree_flatten(x)
+    return treedef, tuple(_aval(v) if eqx.is_array(v) else (type(v), v) for v in leaves)
+
+
 def _flat_function(fn, is_arr, static, treedef):
     def flat(*arrays):
         it = iter(arrays)
@@ -186,15 +193,15 @@ def cached_call(name: str, fn, *args, extra=(), memo=None, fallback=None):
     or when the call cannot be keyed.
 
     ``memo``: an immutable object (an ``equinox.Module``) that every argument but the last
-    is derived from, with ``extra``: repeated calls with the same object and the same shape
-    and dtype of the last argument reuse the key (a chunk loop calls once per chunk; the
-    key itself takes ~1 ms)."""
+    is derived from, with ``extra``: repeated calls with the same object, the same tree of
+    the last argument and the same shapes and dtypes of its arrays reuse the key (a chunk
+    loop calls once per chunk; the key itself takes ~1 ms)."""
     plain = fallback if fallback is not None else _jitted(fn)
     if _DIR[0] is None or jax.device_count() > 1 or not _serialization_available():
         return plain(*args)
     k = None
     if memo is not None:
-        last = _aval(args[-1]) if eqx.is_array(args[-1]) else None
+        last = _last_signature(args[-1])
         hit = _MEMO.get(name)
         if hit is not None and hit[0] is memo and hit[1] == last and hit[2] == extra:
             k = hit[3]

@@ -33,7 +33,8 @@ from evtx_jax.powertrain.backward import OperatingPoints, operating_points, stag
 from evtx_jax.powertrain.vehicle import Vehicle
 
 __all__ = ["Problem", "DesignResult", "Status", "evaluate_design", "evaluate_batch",
-           "simulate_design", "TimeSeries", "result_fields"]
+           "point_costs_batch", "solve_point_costs", "POINT_COST_FIELDS", "simulate_design",
+           "TimeSeries", "result_fields"]
 
 
 class Status(IntEnum):
@@ -142,26 +143,33 @@ def _costs(problem: Problem, teeth):
     return state, *problem.cycle.points.expand((op, cost, shifts))
 
 
-def _solve_batch(problem: Problem, teeth):
-    """Point costs vmapped over the designs ``teeth`` (B, N+1), then the gear DP of the
-    batch over the cycle's steps (the shift-control strategy's: with neighbouring shifts
-    once for the whole batch, reading the point costs by step, otherwise the generic
-    solver vmapped). Returns the state, the operating points **per point** (B, m, N), the
-    gears (B, n), the shift energy per step (B, n) and the total (B,)."""
-    state, op, cost, shifts = jax.vmap(partial(_point_costs, problem))(teeth)
+def _solve_points(problem: Problem, cost, shifts):
+    """The gear DP of a batch on its point costs (``cost`` (B, m, N), ``shifts`` the
+    strategy's shift costs per point), the shift-control strategy's: with neighbouring
+    shifts once for the whole batch, reading the point costs by step, otherwise the generic
+    solver vmapped. Returns the gears (B, n), the shift energy per step (B, n) and the
+    total (B,)."""
     index = problem.cycle.points.index
     b, n = cost.shape[0], index.shape[0]
     if problem.n_gears == 1:
         gears = jnp.zeros((b, n), jnp.int32)
         shift_e = jnp.zeros((b, n), cost.dtype)
         total = jnp.sum(cost[:, index, 0], axis=1)
-        return state, op, gears, shift_e, total
+        return gears, shift_e, total
     control = problem.shift_control
     sol = control.solve(cost, shifts, problem.initial_gear, index=index)
     gears = sol.gears.astype(jnp.int32)
     expand = problem.cycle.points.expand
     shift_e = jax.vmap(lambda s, g: control.step_shift_energy(expand(s), g))(shifts, gears)
-    return state, op, gears, shift_e, sol.cost
+    return gears, shift_e, sol.cost
+
+
+def _solve_batch(problem: Problem, teeth):
+    """Point costs vmapped over the designs ``teeth`` (B, N+1), then the gear DP of the
+    batch (:func:`_solve_points`). Returns the state, the operating points **per point**
+    (B, m, N), the gears (B, n), the shift energy per step (B, n) and the total (B,)."""
+    state, op, cost, shifts = jax.vmap(partial(_point_costs, problem))(teeth)
+    return (state, op, *_solve_points(problem, cost, shifts))
 
 
 def _first(tree):
@@ -172,37 +180,39 @@ def _pick(x, gears):
     return jnp.take_along_axis(x, gears[:, None], axis=1)[:, 0]
 
 
-def _along(problem, op, gears):
+def _along(problem, omega_m, torque_m, p_ac, gears):
     """Motor speed, torque, P_ac and battery power along the chosen gears, shape (n,),
-    from the per-point operating points ``op`` (m, N)."""
+    from the per-point operating points (m, N)."""
     index = problem.cycle.points.index
-    w = op.omega_m[index, gears]
-    t = op.torque_m[index, gears]
-    p_ac = op.p_ac[index, gears]
+    w = omega_m[index, gears]
+    t = torque_m[index, gears]
+    p_ac = p_ac[index, gears]
     return w, t, p_ac, problem.motor.battery_power(w, t, p_ac)
 
 
-def _result(problem, state, op, gears, shift_e, total) -> DesignResult:
+def _result(problem, mass, omega_m, torque_m, p_ac, gears, shift_e, total) -> DesignResult:
+    """The results of one design from its gearbox mass, its per-point motor speed, torque
+    and P_ac (m, N), its gears and shift energies per step (n,) and its optimal total."""
     motor = problem.motor
     dt = problem.cycle.dt
     feasible = jnp.isfinite(total)
-    _, _, p_ac, p_batt = _along(problem, op, gears)
+    _, _, p_ac, p_batt = _along(problem, omega_m, torque_m, p_ac, gears)
     shift_total = jnp.sum(shift_e)
     eta_chain = motor.battery_efficiency * motor.inverter_efficiency
     e_batt = jnp.sum(p_batt) * dt + shift_total / eta_chain
     # extremes over the distinct points = over the steps (every point is some step's)
-    t_env = motor.envelope(op.omega_m)
-    margin = jnp.where(op.omega_m <= motor.max_speed, t_env - op.torque_m, -jnp.inf)
+    t_env = motor.envelope(omega_m)
+    margin = jnp.where(omega_m <= motor.max_speed, t_env - torque_m, -jnp.inf)
     inf = jnp.asarray(jnp.inf, total.dtype)
     return DesignResult(
         energy=jnp.where(feasible, total, inf),
         drive_energy=jnp.where(feasible, jnp.sum(p_ac) * dt, inf),
         shift_energy=shift_total,
         battery_energy=jnp.where(feasible, e_batt, inf),
-        mass=state.mass_kg,
+        mass=mass,
         n_shifts=jnp.sum(gears[1:] != gears[:-1]).astype(jnp.int32),
         status=jnp.where(feasible, Status.OK, Status.INFEASIBLE).astype(jnp.int32),
-        max_speed_ratio=jnp.max(op.omega_m[:, -1]) / motor.max_speed,
+        max_speed_ratio=jnp.max(omega_m[:, -1]) / motor.max_speed,
         min_torque_margin=jnp.min(jnp.max(margin, axis=1)),
     )
 
@@ -213,10 +223,38 @@ def evaluate_design(problem: Problem, teeth: Real[Array, " N1"]) -> DesignResult
     return _first(evaluate_batch(problem, jnp.asarray(teeth)[None]))
 
 
+POINT_COST_FIELDS = ("mass", "omega_m", "torque_m", "p_ac", "cost", "shifts")
+
+
+def point_costs_batch(problem: Problem, teeth: Real[Array, "B N1"]) -> dict:
+    """Stage 1 of :func:`evaluate_batch`: everything of the designs ``teeth`` (B, N+1) that
+    does not depend on the gear sequence, at the cycle's distinct points, as a dict of
+    :data:`POINT_COST_FIELDS`: ``mass`` (B,) [kg]; ``omega_m`` [rad/s], ``torque_m`` [N m],
+    ``p_ac`` [W] and the stage ``cost`` [J] (B, m, N); ``shifts``, the shift-control
+    strategy's shift costs [J] per point (B, m, ...). Only what :func:`solve_point_costs`
+    reads, so that a kernel ending here writes nothing else."""
+    state, op, cost, shifts = jax.vmap(partial(_point_costs, problem))(teeth)
+    return {"mass": state.mass_kg, "omega_m": op.omega_m, "torque_m": op.torque_m,
+            "p_ac": op.p_ac, "cost": cost, "shifts": shifts}
+
+
+def solve_point_costs(problem: Problem, pc: dict) -> DesignResult:
+    """Stage 2 of :func:`evaluate_batch`: the gear DP of the batch on the point costs ``pc``
+    of :func:`point_costs_batch` and the results of every design."""
+    gears, shift_e, total = _solve_points(problem, pc["cost"], pc["shifts"])
+    return jax.vmap(partial(_result, problem))(pc["mass"], pc["omega_m"], pc["torque_m"],
+                                               pc["p_ac"], gears, shift_e, total)
+
+
 def evaluate_batch(problem: Problem, teeth: Real[Array, "B N1"]) -> DesignResult:
-    """:func:`evaluate_design` of every row of ``teeth`` (B, N+1), results batched (pure)."""
-    out = _solve_batch(problem, teeth)
-    return jax.vmap(partial(_result, problem))(*out)
+    """:func:`evaluate_design` of every row of ``teeth`` (B, N+1), results batched (pure):
+    :func:`solve_point_costs` of :func:`point_costs_batch`.
+
+    Compiled as one program, XLA:CPU runs this ~1.4x slower than the two stages compiled
+    apart, with the point costs materialised in between (measured, docs/architecture.md);
+    the sweep's chunk kernel (:func:`evtx_jax.app.chunks.evaluate_designs`) therefore calls
+    the two stages as two compiled kernels. The results are the same up to float rounding."""
+    return solve_point_costs(problem, point_costs_batch(problem, teeth))
 
 
 @eqx.filter_jit
@@ -224,8 +262,10 @@ def simulate_design(problem: Problem, teeth) -> tuple[DesignResult, TimeSeries]:
     """One design with its time series along the optimal gear sequence."""
     state, op_points, gears, shift_e, total = _first(
         _solve_batch(problem, jnp.asarray(teeth)[None]))
-    res = _result(problem, state, op_points, gears, shift_e, total)
-    w, t, p_ac, p_batt = _along(problem, op_points, gears)
+    res = _result(problem, state.mass_kg, op_points.omega_m, op_points.torque_m,
+                  op_points.p_ac, gears, shift_e, total)
+    w, t, p_ac, p_batt = _along(problem, op_points.omega_m, op_points.torque_m,
+                                op_points.p_ac, gears)
     cyc = problem.cycle
     op = cyc.points.expand(op_points)                            # per step (n, N)
     ts = TimeSeries(time=cyc.time, speed=cyc.v, accel=cyc.a, p_req=op.p_req, gear=gears,
