@@ -138,3 +138,31 @@ def test_any_shifts_two_on_a_3gt_against_enumeration():
     assert float(res1.energy) == pytest.approx(best1, rel=1e-12)
     np.testing.assert_array_equal(np.asarray(ts1.gear), seq1)
     assert best <= best1
+
+
+def test_sweep_kernel_in_two_stages_equals_evaluate_batch(monkeypatch):
+    """The sweep's chunk loop runs the point costs and the DP with the results as two
+    compiled kernels (``app.chunks._kernel``): the same results as ``evaluate_batch`` in one
+    compiled call (float64: to round-off; the same shift counts), here with the generic DP of
+    ``AnyShifts(2)`` (the neighbour DP's chunk path is checked against the NumPy reference in
+    tests/test_sweep.py)."""
+    from evtx_jax.app import chunks
+
+    monkeypatch.setattr(chunks.exported, "_DIR", [None])         # the in-process kernels
+    p = with_cycle(problem_for(["transmission=3gt", "cycle=cadc_urban"]), urban_head(240))
+    p = eqx.tree_at(lambda x: x.shift_control, p, AnyShifts(max_step=2))
+    teeth = np.array([[62, 38, 23, 40], [50, 35, 20, 55], [70, 40, 25, 35], [17, 17, 17, 17]])
+    want = eqx.filter_jit(evaluate_batch)(p, jnp.asarray(teeth[:3]))
+    got = chunks.evaluate_designs(p, teeth, chunk_size=3)            # two chunks, one padded
+    k = chunks._kernel(p.cycle)
+    pc = k.points_jit(eqx.tree_at(lambda x: x.cycle, p, None), jnp.asarray(teeth[:3]))
+    assert set(pc) == {"mass", "omega_m", "torque_m", "p_ac", "cost", "shifts"}
+    m = p.cycle.points.v.shape[0]
+    assert pc["cost"].shape == (3, m, 3) and pc["shifts"].shape == (3, m, 3, 3)
+    for f in ("energy", "battery_energy", "drive_energy", "shift_energy", "mass",
+              "min_torque_margin", "max_speed_ratio"):
+        a, b = np.asarray(getattr(got, f))[:3], np.asarray(getattr(want, f))
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-9, err_msg=f)
+    np.testing.assert_array_equal(np.asarray(got.n_shifts)[:3], np.asarray(want.n_shifts))
+    assert np.all(np.asarray(want.n_shifts) > 0) and np.all(np.isfinite(want.energy))
+    assert np.isinf(got.energy[3]) and got.status[3] == 1           # 1:1 ratios cannot launch
