@@ -41,13 +41,15 @@ import equinox as eqx
 import jax
 import numpy as np
 
+from evtx_jax.gearbox.maps import jitted
+
 __all__ = ["set_export_dir", "export_dir", "cached_call", "simulate_design", "source_digest",
            "kernel_key"]
 
 _DIR: list = [None]                 # the directory of the exported kernels (None: off)
 _LOADED: "OrderedDict[str, object]" = OrderedDict()   # key -> jitted call (most recent last)
 _MAX_LOADED = 24                    # a multirun in one process keeps the newest ones
-_MEMO: dict = {}                    # name -> (memo object, last argument's aval, extra, key)
+_MEMO: dict = {}                    # name -> (memo object, last argument's signature, extra, key)
 _SOURCE: list = [None]
 _PRUNED: list = [None]
 _STATIC_TYPES = (bool, int, float, complex, str, type(None))
@@ -188,15 +190,15 @@ def cached_call(name: str, fn, *args, extra=(), memo=None, fallback=None):
     """``fn(*args)`` through an exported kernel kept across processes (module docstring).
 
     ``fn`` must be traceable with the arrays of ``args`` as its only traced inputs and
-    return built-in containers of arrays. Falls back to ``fallback(*args)`` (default: one
-    ``eqx.filter_jit(fn)`` per function) when the export cache is off, on several devices,
-    or when the call cannot be keyed.
+    return built-in containers of arrays. Falls back to ``fallback(*args)`` (default:
+    :func:`evtx_jax.gearbox.maps.jitted`, one ``eqx.filter_jit(fn)`` per function) when
+    the export cache is off, on several devices, or when the call cannot be keyed.
 
     ``memo``: an immutable object (an ``equinox.Module``) that every argument but the last
     is derived from, with ``extra``: repeated calls with the same object, the same tree of
     the last argument and the same shapes and dtypes of its arrays reuse the key (a chunk
     loop calls once per chunk; the key itself takes ~1 ms)."""
-    plain = fallback if fallback is not None else _jitted(fn)
+    plain = fallback if fallback is not None else jitted(fn)
     if _DIR[0] is None or jax.device_count() > 1 or not _serialization_available():
         return plain(*args)
     k = None
@@ -223,16 +225,6 @@ def cached_call(name: str, fn, *args, extra=(), memo=None, fallback=None):
     else:
         _LOADED.move_to_end(key)
     return call(*arrays)
-
-
-def _jitted(fn):
-    """``eqx.filter_jit(fn)``, one wrapper per function (its trace cache lives there)."""
-    if fn not in _JITTED:
-        _JITTED[fn] = eqx.filter_jit(fn)
-    return _JITTED[fn]
-
-
-_JITTED: dict = {}
 
 
 # ------------------------------------------------------------------ the best design

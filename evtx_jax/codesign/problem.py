@@ -33,7 +33,7 @@ from evtx_jax.powertrain.backward import OperatingPoints, operating_points, stag
 from evtx_jax.powertrain.vehicle import Vehicle
 
 __all__ = ["Problem", "DesignResult", "Status", "evaluate_design", "evaluate_batch",
-           "point_costs_batch", "solve_point_costs", "POINT_COST_FIELDS", "simulate_design",
+           "point_costs_batch", "solve_point_costs", "simulate_design",
            "TimeSeries", "result_fields"]
 
 
@@ -223,13 +223,10 @@ def evaluate_design(problem: Problem, teeth: Real[Array, " N1"]) -> DesignResult
     return _first(evaluate_batch(problem, jnp.asarray(teeth)[None]))
 
 
-POINT_COST_FIELDS = ("mass", "omega_m", "torque_m", "p_ac", "cost", "shifts")
-
-
 def point_costs_batch(problem: Problem, teeth: Real[Array, "B N1"]) -> dict:
     """Stage 1 of :func:`evaluate_batch`: everything of the designs ``teeth`` (B, N+1) that
-    does not depend on the gear sequence, at the cycle's distinct points, as a dict of
-    :data:`POINT_COST_FIELDS`: ``mass`` (B,) [kg]; ``omega_m`` [rad/s], ``torque_m`` [N m],
+    does not depend on the gear sequence, at the cycle's distinct points, as a dict:
+    ``mass`` (B,) [kg]; ``omega_m`` [rad/s], ``torque_m`` [N m],
     ``p_ac`` [W] and the stage ``cost`` [J] (B, m, N); ``shifts``, the shift-control
     strategy's shift costs [J] per point (B, m, ...). Only what :func:`solve_point_costs`
     reads, so that a kernel ending here writes nothing else."""

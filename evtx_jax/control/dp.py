@@ -402,7 +402,7 @@ def solve_neighbour_batch(
             off = off + mn
         return (m, off), packed
 
-    last = tuple(jnp.transpose(stage[:, :, i])[index[-1]] for i in range(n))   # (B,) each
+    last = tuple(rows(stage, i, index[-1]) for i in range(n))               # (B,) each
     if normalize:
         vn_last, off_last = _split_rows(last)
     else:

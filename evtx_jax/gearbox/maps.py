@@ -20,15 +20,21 @@ def _map_losses_fn(gb, ratios, fd, gear, w, t):
     return gb.loss(gb.prepare(ratios, fd), gear, w, t)
 
 
-def _jit_call(name, fn, *args):
-    """The default ``call`` of the maps: ``eqx.filter_jit(fn)(*args)`` (the application
-    passes :func:`evtx_jax.app.exported.cached_call`, the same kernel kept across processes)."""
+def jitted(fn):
+    """``eqx.filter_jit(fn)``, one wrapper per function, so that its trace cache lives as
+    long as the function (also the fallback of :func:`evtx_jax.app.exported.cached_call`)."""
     if fn not in _JITTED:
         _JITTED[fn] = eqx.filter_jit(fn)
-    return _JITTED[fn](*args)
+    return _JITTED[fn]
 
 
 _JITTED: dict = {}
+
+
+def _jit_call(name, fn, *args):
+    """The default ``call`` of the maps: ``jitted(fn)(*args)`` (the application passes
+    :func:`evtx_jax.app.exported.cached_call`, the same kernel kept across processes)."""
+    return jitted(fn)(*args)
 
 
 def _map_losses(gb, ratios, fd, gear, w, t, call=_jit_call):
