@@ -69,6 +69,7 @@ from evtx_jax.gearbox.base import AbstractGearbox, GearboxState
 from evtx_jax.physics.gears import (GearPair, MeshParams, mesh_rolling_coefficient, mesh_sliding_torque_factor,
                     rolling_exponents, rolling_torque_factor, sliding_speed_exponent)
 from evtx_jax.gearbox.layout import GearboxLayout, LayoutParams, design_gearbox
+from evtx_jax.physics.powers import spow
 from evtx_jax.physics.oil import OIL_PRESETS, Fluid, Oil, air_state, oil_state
 from evtx_jax.physics.synchronizer import SynchronizerParams, synchronizer_loss
 
@@ -410,9 +411,7 @@ class AnalyticGearbox(AbstractGearbox):
 
 def _pw(x, p):
     """|x|**p with 0 at x = 0 (finite gradient)."""
-    x = jnp.abs(x)
-    pos = x > 0
-    return jnp.where(pos, jnp.where(pos, x, 1.0) ** p, 0.0)
+    return spow(jnp.abs(x), p)
 
 
 def _interp_nodes(table, xmax, x, shared):

@@ -45,6 +45,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from evtx_jax.physics.powers import spow
+
 __all__ = [
     "Bearing",
     "BearingCatalogue",
@@ -99,9 +101,8 @@ def _arr(x):
 
 
 def _spow(x, p):
-    """x**p for x >= 0 with value 0 and a finite gradient at x = 0 (double-where guard)."""
-    pos = x > 0
-    return jnp.where(pos, jnp.where(pos, x, 1.0) ** p, 0.0)
+    """x**p for x >= 0 with value 0 and a finite gradient at x = 0 (:func:`~evtx_jax.physics.powers.spow`)."""
+    return spow(x, p)
 
 
 class Bearing(eqx.Module):
@@ -269,14 +270,21 @@ def _drag_moment(d, D, dm, n, nu, H, params: BearingParams):
     wet = H > 0
     arg = 1.0 - H / (0.6 * dm)  # in [-1, 1]
     inner = wet & (arg > -1.0)  # partly immersed: arccos has a finite gradient there
-    t = jnp.where(inner, 2.0 * jnp.arccos(jnp.where(inner, arg, 0.0)),
-                  jnp.where(wet, 2.0 * jnp.pi, 0.0))
-    f_t = jnp.where(t <= jnp.pi, jnp.sin(0.5 * t), 1.0)
+    a = jnp.where(inner, arg, 0.0)
+    t = jnp.where(inner, 2.0 * jnp.arccos(a), jnp.where(wet, 2.0 * jnp.pi, 0.0))
+    # with t = 2 arccos(a): sin(t/2) = sqrt(1 - a^2) and sin t = 2 a sqrt(1 - a^2); written so
+    # (no sine) because XLA fuses these per-bearing factors into the loops over speeds, where
+    # a sine would be evaluated once per speed (scalar code on XLA:CPU, ~3 ns each)
+    half_sin = jnp.where(inner, jnp.sqrt(jnp.maximum(1.0 - a * a, 0.0)), 0.0)  # sin(t/2)
+    f_t = jnp.where(t <= jnp.pi, half_sin, 1.0)
     f_A = 0.05 * K_z * (D + d) / (D - d)
-    R_s = 0.36 * dm**2 * (t - jnp.sin(t)) * f_A
+    R_s = 0.36 * dm**2 * (t - 2.0 * a * half_sin) * f_A
     eps = params.drag_eps
-    ok = wet & (f_t > 0) & (n > 0)
-    f_t_safe = jnp.where(ok, f_t, 1.0)
+    has_film = wet & (f_t > 0)
+    ok = has_film & (n > 0)
+    # the speed-independent factor guarded apart from n, so that a table over speeds raises
+    # it to eps once per bearing, not once per speed
+    f_t_safe = jnp.where(has_film, f_t, 1.0)
     # 1.093e-7 n^2 dm^3 (n dm^2 f_t/nu)^eps R_s = 1.093e-7 n^(2+eps) dm^3 (dm^2 f_t/nu)^eps R_s
     m2 = 1.093e-7 * _spow(n, 2.0 + eps) * dm**3 * (dm**2 * f_t_safe / nu) ** eps * R_s
     if params.drag_exponent == "as_printed":

@@ -22,6 +22,7 @@ from jax.typing import ArrayLike
 from jaxtyping import Array, Float
 
 from evtx_jax.physics.oil import Fluid
+from evtx_jax.physics.powers import spow
 
 __all__ = [
     "ChurningParams",
@@ -198,7 +199,7 @@ def face_loss(
     x_pref = fluid.density if p.face_prefactor == "density" else p.theta_oil
 
     def printed(b10, b11, b12, b13, b14):
-        return (b10 * x_pref * nu**b11 * om**b12 * r_o**b13
+        return (b10 * x_pref * nu**b11 * spow(om, b12) * r_o**b13
                 * jnp.where(wet, segment / sin_safe**b14, 0.0))
 
     lam = printed(p.b10_lam, p.b11_lam, p.b12_lam, p.b13_lam, p.b14_lam)

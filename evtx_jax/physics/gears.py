@@ -42,6 +42,7 @@ from jax.typing import ArrayLike
 from jaxtyping import Array, Float
 
 from evtx_jax.physics.oil import Fluid
+from evtx_jax.physics.powers import spow
 
 __all__ = [
     "GearPair",
@@ -273,10 +274,7 @@ class MeshParams(eqx.Module):
 # ======================================================================================
 def _safe_pos_pow(x, p):
     """|x|**p with value 0 at x = 0 and a finite (zero) gradient there."""
-    ax = jnp.abs(x)
-    pos = ax > 0
-    safe = jnp.where(pos, ax, 1.0)
-    return jnp.where(pos, safe**p, 0.0)
+    return spow(jnp.abs(x), p)
 
 
 def _gauss_legendre(n: int):
@@ -454,7 +452,7 @@ def mesh_sliding_torque_factor(
     root = jnp.sqrt(t_safe)[..., None]
     x = x0 * root                                            # |S| p_h log10(eta) per node
     g = jnp.sum(c * jnp.exp(params.b4 * x + params.b5 * jnp.exp(-x)), axis=-1)
-    return jnp.where(nz, g * t_safe ** (1.0 + 0.5 * params.b2), 0.0)
+    return jnp.where(nz, g * spow(t_safe, 1.0 + 0.5 * params.b2), 0.0)
 
 
 def _sliding_node_terms(pair: GearPair, oil_fluid: Fluid, params: MeshParams):
@@ -525,7 +523,7 @@ def rolling_torque_factor(params: MeshParams, torque_pinion: ArrayLike) -> Float
     pos = t > 0
     if a_t == 0.0:
         return jnp.where(pos, 1.0, 0.0)
-    return jnp.where(pos, jnp.where(pos, t, 1.0) ** a_t, 0.0)
+    return spow(t, a_t)
 
 
 def mesh_rolling_coefficient(

@@ -41,7 +41,6 @@ from __future__ import annotations
 from importlib import resources
 
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
@@ -69,20 +68,17 @@ def bilinear_uniform(table, x0, dx, y0, dy, x, y):
     """
     nx, ny = table.shape
     ix, iy, tx, ty = _cells(nx, ny, x0, dx, y0, dy, x, y)
-    # Two scalar gathers of complex numbers from the flat table (indices clamped in
-    # range): node (i, j) holds M[i, j] + 1j M[i, j+1], so each gather brings two corners.
-    # On a CPU XLA vectorises scalar gathers (a packed 4-corner row gather was ~4x
-    # slower); it also recomputes the index arithmetic inside each gather's fusion, so
-    # two gathers cost about half of four (measured, docs/architecture.md).
-    pair = jnp.concatenate([table[:, 1:], table[:, -1:]], axis=1)
-    ctype = jnp.result_type(table.dtype, jnp.complex64)
-    flat = jax.lax.complex(table, pair).astype(ctype).reshape(-1)
+    # Four scalar gathers of the flat table (indices clamped in range). Packing each corner
+    # pair into one complex number for two gathers instead was faster in an older XLA, but
+    # with jax 0.10.2 on this project's CPU the four float gathers take half the time of the
+    # two complex ones (1.7 against 3.1-4.0 ms for 583,424 points; in the 2GT sweep kernel
+    # the point costs went from 202 to 153 us per design, bit-identical results;
+    # docs/architecture.md, "Sixth round").
+    flat = table.reshape(-1)
     k = ix * ny + iy
     get = lambda j: flat.at[j].get(mode="promise_in_bounds")  # noqa: E731
-    c0, c1 = get(k), get(k + ny)
-    q00, q01, q10, q11 = jnp.real(c0), jnp.imag(c0), jnp.real(c1), jnp.imag(c1)
-    return (q00 * (1 - tx) * (1 - ty) + q10 * tx * (1 - ty)
-            + q01 * (1 - tx) * ty + q11 * tx * ty)
+    return (get(k) * (1 - tx) * (1 - ty) + get(k + ny) * tx * (1 - ty)
+            + get(k + 1) * (1 - tx) * ty + get(k + ny + 1) * tx * ty)
 
 
 class Motor(eqx.Module):
