@@ -35,9 +35,12 @@ def rows(run_dir):
 
 
 # ----------------------------------------------------------------------------- the real CLI
-CLI_ARGS = ["+vehicle=leaf"] + FAST + ["sweep.chunk_size=8", "sweep.max_designs=800",
+# 400 chunks of 2 designs: the evaluation lasts ~1.5 s on the 2-core VM, so the signal sent
+# after the first few chunk files lands mid-run even when the test's polling is descheduled
+# (with 100 chunks of 8 it lasted 0.4 s, and a CI run once finished before the signal)
+CLI_ARGS = ["+vehicle=leaf"] + FAST + ["sweep.chunk_size=2", "sweep.max_designs=800",
                                        "sweep.progress=false"]
-N_CHUNKS = 100
+N_CHUNKS = 400
 
 
 def _env():
@@ -89,7 +92,7 @@ def test_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path, uninterrupte
     run = tmp_path / "run"
     rc, err = start_and_kill(run, tmp_path, sig)
     done = n_chunk_files(run)
-    assert not (run / "summary.json").exists(), "the sweep ended before the signal"
+    assert not (run / "summary.json").exists(), f"the sweep ended before the signal (rc {rc}): {err[-500:]}"
     assert 0 < done < N_CHUNKS
     if sig == signal.SIGINT:
         assert rc == 130 and "hydra.run.dir" in err and "Traceback" not in err, err
