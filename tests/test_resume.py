@@ -35,12 +35,9 @@ def rows(run_dir):
 
 
 # ----------------------------------------------------------------------------- the real CLI
-# 400 chunks of 2 designs: the evaluation lasts ~1.5 s on the 2-core VM, so the signal sent
-# after the first few chunk files lands mid-run even when the test's polling is descheduled
-# (with 100 chunks of 8 it lasted 0.4 s, and a CI run once finished before the signal)
-CLI_ARGS = ["+vehicle=leaf"] + FAST + ["sweep.chunk_size=2", "sweep.max_designs=800",
+CLI_ARGS = ["+vehicle=leaf"] + FAST + ["sweep.chunk_size=8", "sweep.max_designs=800",
                                        "sweep.progress=false"]
-N_CHUNKS = 400
+N_CHUNKS = 100
 
 
 def _env():
@@ -66,7 +63,11 @@ def start_and_kill(run_dir, cwd, sig, after_new_chunks=4):
     before = n_chunk_files(run_dir)
     p = subprocess.Popen([sys.executable, "-m", "evtx_jax.sweep", *CLI_ARGS,
                           f"hydra.run.dir={run_dir}"], cwd=cwd, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True, env=_env())
+                         stderr=subprocess.PIPE, text=True, env=_env(),
+                         # SIGINT back to its default in the child: a test run started in the
+                         # background of a non-interactive shell inherits it ignored, and Python
+                         # then never raises KeyboardInterrupt (the sweep ran to its end, rc 0)
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     t0 = time.monotonic()
     while p.poll() is None and n_chunk_files(run_dir) < before + after_new_chunks:
         if time.monotonic() - t0 > 240:
