@@ -100,11 +100,6 @@ def _arr(x):
     return jnp.asarray(x, dtype=float)
 
 
-def _spow(x, p):
-    """x**p for x >= 0 with value 0 and a finite gradient at x = 0 (:func:`~evtx_jax.physics.powers.spow`)."""
-    return spow(x, p)
-
-
 class Bearing(eqx.Module):
     """One deep groove ball bearing (or a batch of them: all fields broadcast), SI units.
 
@@ -286,7 +281,7 @@ def _drag_moment(d, D, dm, n, nu, H, params: BearingParams):
     # it to eps once per bearing, not once per speed
     f_t_safe = jnp.where(has_film, f_t, 1.0)
     # 1.093e-7 n^2 dm^3 (n dm^2 f_t/nu)^eps R_s = 1.093e-7 n^(2+eps) dm^3 (dm^2 f_t/nu)^eps R_s
-    m2 = 1.093e-7 * _spow(n, 2.0 + eps) * dm**3 * (dm**2 * f_t_safe / nu) ** eps * R_s
+    m2 = 1.093e-7 * spow(n, 2.0 + eps) * dm**3 * (dm**2 * f_t_safe / nu) ** eps * R_s
     if params.drag_exponent == "as_printed":
         # printed omega^eps instead of omega^(2+eps): divide the SKF term by omega^2 [rad/s]
         w = n / RPM_PER_RAD_S
@@ -304,11 +299,11 @@ def _speed_factors(bearing: Bearing, params: BearingParams, nu_m2s, omega):
     dm = 0.5 * (d + D)
     K_z = params.K_z
     # inlet shear heating reduction (SKF 2008)
-    phi_ish = 1.0 / (1.0 + 1.84e-9 * _spow(n * dm, 1.28) * _spow(nu, 0.64))
+    phi_ish = 1.0 / (1.0 + 1.84e-9 * spow(n * dm, 1.28) * spow(nu, 0.64))
     # kinematic replenishment/starvation reduction (SKF 2008)
     phi_rs = jnp.exp(-params.K_rs * nu * n * (d + D) * jnp.sqrt(K_z / (2.0 * (D - d))))
     # sliding friction weighting (SKF 2008): phi_bl = exp(-2.6e-8 (n nu)^1.4 d_m)
-    phi_bl = jnp.exp(-2.6e-8 * _spow(n * nu, 1.4) * dm)
+    phi_bl = jnp.exp(-2.6e-8 * spow(n * nu, 1.4) * dm)
     mu_sl = phi_bl * params.mu_bl + (1.0 - phi_bl) * params.mu_EHL
 
     # drag: oil bath at the level H (capped at full immersion); splash/jet above the bath
@@ -343,13 +338,13 @@ def bearing_moments_skf(bearing, params: BearingParams, nu_m2s, omega, radial_lo
     Fa = jnp.abs(jnp.asarray(axial_load, dtype=float))
     has_ax = Fa > 0
     C0 = b.C0  # N
-    alpha_F = jnp.deg2rad(24.6 * _spow(Fa / C0, 0.24))
+    alpha_F = jnp.deg2rad(24.6 * spow(Fa / C0, 0.24))
     sin_a = jnp.where(has_ax, jnp.sin(alpha_F), 1.0)
-    G_rr = b.R1 * dm**1.96 * _spow(Fr + jnp.where(has_ax, b.R2 * Fa / sin_a, 0.0), 0.54)
-    G_sl_ax = b.S1 * dm**-0.145 * _spow(Fr**5 + b.S2 * dm**1.5 * Fa**4 / sin_a, 1.0 / 3.0)
-    G_sl_rad = b.S1 * dm**-0.26 * _spow(Fr, 5.0 / 3.0)
+    G_rr = b.R1 * dm**1.96 * spow(Fr + jnp.where(has_ax, b.R2 * Fa / sin_a, 0.0), 0.54)
+    G_sl_ax = b.S1 * dm**-0.145 * spow(Fr**5 + b.S2 * dm**1.5 * Fa**4 / sin_a, 1.0 / 3.0)
+    G_sl_rad = b.S1 * dm**-0.26 * spow(Fr, 5.0 / 3.0)
     G_sl = jnp.where(has_ax, G_sl_ax, G_sl_rad)
-    M_rr = phi_ish * phi_rs * G_rr * _spow(nu * n, 0.6)
+    M_rr = phi_ish * phi_rs * G_rr * spow(nu * n, 0.6)
     M_sl = mu_sl * G_sl
     return dict(M_rr=M_rr, M_sl=M_sl, M_drag=m_drag, M=M_rr + M_sl + m_drag,
                 phi_ish=phi_ish, phi_rs=phi_rs, mu_sl=mu_sl)
@@ -379,7 +374,7 @@ def bearing_loss_terms(bearing, params: BearingParams, nu_m2s, omega):
     b = _as_bearing(bearing)
     n, nu, dm, phi_ish, phi_rs, mu_sl, m_drag = _speed_factors(b, params, nu_m2s, omega)
     w = 1e-3 * jnp.abs(omega)
-    k_roll = w * phi_ish * phi_rs * b.R1 * dm**1.96 * _spow(nu * n, 0.6)
+    k_roll = w * phi_ish * phi_rs * b.R1 * dm**1.96 * spow(nu * n, 0.6)
     k_slide = w * mu_sl * b.S1 * dm**-0.26
     p_drag = w * m_drag
     return k_roll, k_slide, p_drag

@@ -4,14 +4,14 @@ Every speed- and torque-dependent model here has power laws with non-integer exp
 (churning omega^1.5, SKF (n nu)^0.6, bearing loads F^0.54, mesh T^0.0126, ...). Written as
 ``x ** p``, JAX lowers them to XLA's ``power``, which XLA:CPU computes far more slowly than
 an exponential and a logarithm: on this project's 2-core AVX-512 VM, eight ``x ** p`` over
-590,000 float32 elements took 23 ns per element, against 2.7 ns for ``exp(p log x)``. That is
-8.4x, measured in one process (docs/architecture.md, "Sixth round"). The gearbox's speed tables evaluate such powers
-at every node of every member, so the form matters there.
+590,000 float32 elements took 23 ns per element, against 2.7 ns for ``exp(p log x)``. That
+is 8.4x, measured in one process (docs/architecture.md, "Sixth round"). The gearbox's speed
+tables evaluate such powers at every node of every member, so the form matters there.
 
 :func:`spow` is that form, with the guard the models need at x = 0 (value 0 and a finite
 gradient, the double-``where`` idiom). The result differs from ``x ** p`` only by float
-rounding: about one ulp of p log x, relative, i.e. up to ~1e-14 in float64 and ~1e-6 in float32
-at the largest arguments of the models (|p log x| up to ~40).
+rounding: about one ulp of p log x, relative, i.e. up to ~1e-14 in float64 and ~1e-6 in
+float32 at the largest arguments of the models (|p log x| up to ~40).
 """
 
 from __future__ import annotations
@@ -34,4 +34,3 @@ def spow(x: ArrayLike, p: ArrayLike) -> Float[Array, "..."]:
     pos = x > 0
     safe = jnp.where(pos, x, jnp.ones((), x.dtype))
     return jnp.where(pos, jnp.exp(p * jnp.log(safe)), jnp.zeros((), x.dtype))
-
