@@ -22,6 +22,12 @@ one untimed run of each), the medians and the ratio off / on are printed, the op
 energy are checked to be the same, and the screening record of the run (measured error, bound,
 designs confirmed) is printed. ``--screening on`` or ``off``: that one only.
 
+Against an older commit (``--against e6baaba``): that commit is checked out into a temporary
+git worktree and its main command (its own code, config and defaults, run from that tree) is
+alternated with today's (today's default screening setting; old, new, old, new, ...; warm: one
+untimed run of each first, each with its own cache), and the ratio of the median walls is
+printed and recorded.
+
 One JSON record is appended to ``benchmarks/results/bench_main.jsonl`` (``--no-record``: not).
 Runs unchanged on a GPU (JAX's default backend decides; the record says which).
 """
@@ -43,14 +49,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _common as C  # noqa: E402
 
 
-def run_once(overrides: list[str], cache_dir: Path, work: Path) -> dict:
+def run_once(overrides: list[str], cache_dir: Path, work: Path, root: Path = C.ROOT) -> dict:
+    """One main command of the code in ``root`` (this checkout, or an older worktree)."""
     out = Path(tempfile.mkdtemp(dir=work, prefix="run_"))
     env = dict(os.environ, EVTX_JAX_CACHE_DIR=str(cache_dir),
-               PYTHONPATH=os.pathsep.join([str(C.ROOT), os.environ.get("PYTHONPATH", "")]))
+               PYTHONPATH=os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]))
     cmd = [sys.executable, "-m", "evtx_jax.sweep", "+vehicle=leaf", *overrides,
            f"hydra.run.dir={out}", "sweep.progress=false", "sweep.resume=false"]
     t0 = time.perf_counter()
-    p = subprocess.run(cmd, env=env, cwd=work, capture_output=True, text=True)
+    p = subprocess.run(cmd, env=env, cwd=root if root != C.ROOT else work,
+                       capture_output=True, text=True)
     wall = time.perf_counter() - t0
     if p.returncode != 0:
         raise SystemExit(f"bench_main: the command failed ({p.returncode}):\n{' '.join(cmd)}\n"
@@ -58,9 +66,10 @@ def run_once(overrides: list[str], cache_dir: Path, work: Path) -> dict:
     s = json.loads((out / "summary.json").read_text())
     t = s["timing_s"]
     phases = {"startup": wall - t["total"], **t.get("phases", {})}
-    return {"wall_s": wall, "phases": phases, "best": s["best"]["teeth"],
-            "energy_kwh": s["best"]["energy_kwh"], "n_feasible": s["n_feasible"],
-            "n_evaluated": s["n_evaluated"], "device": s["device"],
+    best = s.get("best", {})
+    return {"wall_s": wall, "phases": phases, "best": best.get("teeth"),
+            "energy_kwh": best.get("energy_kwh"), "n_feasible": s.get("n_feasible"),
+            "n_evaluated": s.get("n_evaluated"), "device": s.get("device"),
             "screening": s.get("screening"),
             # the process's CPU time / wall time while the chunks ran (cores kept busy)
             "cpu_use_evaluate": t.get("cpu_use_evaluate")}
@@ -86,9 +95,13 @@ def main(argv=None):
                     help="sweep.screening settings, alternated: on, off or on,off")
     ap.add_argument("--no-record", action="store_true",
                     help="print only (a loaded machine: no record)")
+    ap.add_argument("--against", metavar="REV",
+                    help="alternate with the main command of this older commit (a worktree)")
     args = ap.parse_args(argv)
     mach = C.machine()
     print(C.machine_line(mach), flush=True)
+    if args.against:
+        return against(args, mach)
     modes = [m for m in args.modes.split(",") if m]
     flags = [f for f in args.screening.split(",") if f]
     over = {f: [*args.overrides, f"sweep.screening={'true' if f == 'on' else 'false'}"]
@@ -154,6 +167,51 @@ def main(argv=None):
         "energy_kwh": ref["energy_kwh"], "same_optimum_on_off": same,
         "screening_record": {f: r.get("screening") for f, r in last.items()},
         "n_feasible": ref["n_feasible"], "n_evaluated": ref["n_evaluated"]})
+    print(f"record appended to {path}")
+
+
+def against(args, mach) -> None:
+    """Today's main command alternated with that of the commit ``args.against``."""
+    work = Path(tempfile.mkdtemp(prefix="evtx_bench_main_"))
+    tree = work / "old"
+    subprocess.run(["git", "-C", str(C.ROOT), "worktree", "add", "--detach", str(tree),
+                    args.against], check=True, capture_output=True)
+    rev = subprocess.run(["git", "-C", str(tree), "rev-parse", "--short", "HEAD"], check=True,
+                         capture_output=True, text=True).stdout.strip()
+    head = subprocess.run(["git", "-C", str(C.ROOT), "rev-parse", "--short", "HEAD"],
+                          check=True, capture_output=True, text=True).stdout.strip()
+    roots = {"new": C.ROOT, "old": tree}
+    results = {}
+    try:
+        for mode in [m for m in args.modes.split(",") if m]:
+            runs = {k: [] for k in roots}
+            if mode == "warm":
+                for k, root in roots.items():
+                    run_once(args.overrides, work / f"cache_warm_{k}", work, root)
+            for i in range(args.repeats):
+                for k, root in (("old", tree), ("new", C.ROOT)):
+                    cache = work / (f"cache_warm_{k}" if mode == "warm" else f"cache_{k}_{i}")
+                    r = run_once(args.overrides, cache, work, root)
+                    runs[k].append(r)
+                    print(f"  {mode} {k} ({rev if k == 'old' else head}) run {i + 1}/"
+                          f"{args.repeats}: {r['wall_s']:.2f} s wall; optimum {r['best']} "
+                          f"{r['energy_kwh']} kWh", flush=True)
+            res = {k: summarise(v) for k, v in runs.items()}
+            ratio = res["old"]["wall_s"]["median"] / res["new"]["wall_s"]["median"]
+            results[mode] = {**res, "speedup": ratio}
+            print(f"{mode}: {rev} {C.fmt(res['old']['wall_s'])}; {head} median "
+                  f"{C.fmt(res['new']['wall_s'])}: {ratio:.2f}x")
+            print("  phases of today's median run [s]: " + ", ".join(
+                f"{k} {v:.2f}" for k, v in res["new"]["median_run_phases_s"].items()))
+    finally:
+        subprocess.run(["git", "-C", str(C.ROOT), "worktree", "remove", "--force", str(tree)],
+                       capture_output=True)
+    if args.no_record:
+        return
+    path = C.record("bench_main", {
+        "machine": mach, "overrides": args.overrides, "repeats": args.repeats,
+        "command": "python -m evtx_jax.sweep +vehicle=leaf " + " ".join(args.overrides),
+        "against": {"old": rev, "new": head}, "results": results})
     print(f"record appended to {path}")
 
 

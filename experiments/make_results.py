@@ -719,6 +719,46 @@ SIZING_STAGES = (("transmission", "transmission only"), ("motor", "+ motor"),
                  ("powertrain", "whole powertrain"))
 
 
+def energy_causes(run: Path, s: dict) -> dict | None:
+    """Where the optimum's battery energy goes, and the motor's operating points, from a run's
+    summary (``best.loss_energy_kwh``, written with the explorer) and its designs_detail.npz
+    (the optimum's time series, row 0): the loss energies [kWh] grouped as gearbox / motor /
+    inverter / battery, the rest (battery energy minus the losses: the mechanical energy
+    the drive delivers to the wheels net of what it recovers, by difference), the motor's
+    energy-weighted efficiency in traction (sum omega T / sum P_ac over the steps with
+    omega T > 0) and in regeneration (sum -P_ac / sum -omega T over omega T < 0), and the
+    energy-weighted mean traction operating point (speed [rpm], torque [N m]). ``None``
+    where the run has no loss split (a run written before the explorer)."""
+    import numpy as np
+
+    b = s.get("best", {})
+    loss = b.get("loss_energy_kwh")
+    det = run / "designs_detail.npz"
+    if not loss or not det.is_file():
+        return None
+    d = np.load(det)
+    dt = float(np.median(np.diff(d["time"]))) if len(d["time"]) > 1 else 1.0
+    w, t, pac = (np.asarray(d[f"series_{k}"][0], np.float64) for k in ("omega_m", "torque_m",
+                                                                       "p_ac"))
+    pm = w * t
+    tr, rg = (pm > 0) & (pac > 0), pm < 0
+    loss_kwh = {k: float(v) for k, v in loss.items()}
+    groups = {"motor": loss_kwh.get("motor", 0.0), "inverter": loss_kwh.get("inverter", 0.0),
+              "battery": loss_kwh.get("battery", 0.0)}
+    groups["gearbox"] = sum(v for k, v in loss_kwh.items()
+                            if k not in ("motor", "inverter", "battery"))
+    e_batt = b.get("battery_energy_kwh")
+    rest = None if e_batt is None else e_batt - sum(groups.values())
+    wts = np.where(tr, pm, 0.0)
+    return {"losses_kwh": groups, "rest_kwh": rest, "battery_kwh": e_batt,
+            "eta_traction": float(pm[tr].sum() / pac[tr].sum()) if tr.any() else None,
+            "eta_regen": float(-pac[rg].sum() / -pm[rg].sum()) if rg.any() and pm[rg].sum()
+            else None,
+            "mean_rpm": float((wts * w).sum() / wts.sum() * 60 / (2 * np.pi)) if tr.any() else None,
+            "mean_nm": float((wts * t).sum() / wts.sum()) if tr.any() else None,
+            "dt": dt}
+
+
 def section_sizing(out: Path, figdir: Path, lines: list[str]) -> None:
     """Transmission only / + motor / whole powertrain, FGT against 2GT (3GT), per car, from
     the sized sweeps of experiments/sizing_study.sh (summary.json best.sizing)."""
@@ -735,7 +775,8 @@ def section_sizing(out: Path, figdir: Path, lines: list[str]) -> None:
               "in experiments/sizing_study.sh); cost: motor 3.3 USD/kW (U.S. DRIVE 2017), pack "
               "139 USD/kWh (BloombergNEF 2023), electricity 0.16 USD/kWh over 200,000 km (EIA "
               "2023; lifetime, gearbox and fixed motor costs assumed, conf/objective/cost.yaml). "
-              "The 2GT grid is swept every 3 teeth. Run: `bash experiments/sizing_study.sh`.", ""]
+              "The 2GT and 3GT grids are swept every 3 teeth (the FGT every tooth). Run: "
+              "`bash experiments/sizing_study.sh` (~15 min on the 2-core VM).", ""]
     cars = sorted(p.name for p in root.iterdir() if p.is_dir()) if root.is_dir() else []
     if not cars:
         lines += ["missing: `bash experiments/sizing_study.sh`", SIZING_END, ""]
@@ -807,7 +848,52 @@ def section_sizing(out: Path, figdir: Path, lines: list[str]) -> None:
                 f"{ew['masses_kg']['motor'] - ea['masses_kg']['motor']:+.1f} kg, battery "
                 f"{ew['masses_kg']['battery'] - ea['masses_kg']['battery']:+.1f} kg).")
             lines.append("")
-        for tx in ("fgt", "2gt"):
+        causes = {tx: energy_causes(root / car / f"{tx}_powertrain", runs[f"{tx}_powertrain"])
+                  for tx in ("fgt", "2gt", "3gt") if f"{tx}_powertrain" in runs}
+        causes = {k: v for k, v in causes.items() if v is not None}
+        if causes:
+            lines += [f"Where the battery energy of each whole-powertrain optimum goes ({car}, "
+                      "one CADC; the optimum's own time series and loss split, "
+                      "designs_detail.npz): losses per group, the rest (battery energy minus "
+                      "the losses: what the drive delivers to the wheels net of what it "
+                      "recovers), the motor's energy-weighted efficiency (traction: "
+                      "sum omega T / sum P_ac; regeneration: the inverse) and its mean traction "
+                      "operating point (weighted by the mechanical energy).", "",
+                      "| transmission | battery [kWh] | wheels, net (rest) [kWh] | gearbox loss "
+                      "[kWh] | motor loss [kWh] | inverter loss [kWh] | battery loss [kWh] | "
+                      "motor eff. traction / regen [%] | mean traction point [rpm, N m] |",
+                      "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+            for tx, c in causes.items():
+                L = c["losses_kwh"]
+                eta = lambda x: "n/a" if x is None else f"{100 * x:.1f}"  # noqa: E731
+                lines.append(
+                    f"| {tx.upper()} | {f(c['battery_kwh'], 3)} | {f(c['rest_kwh'], 3)} "
+                    f"| {L['gearbox']:.3f} | {L['motor']:.3f} | {L['inverter']:.3f} "
+                    f"| {L['battery']:.3f} | {eta(c['eta_traction'])} / {eta(c['eta_regen'])} "
+                    f"| {f(c['mean_rpm'], 0)}, {f(c['mean_nm'], 0)} |")
+            lines.append("")
+            base = causes.get("fgt")
+            for tx, c in causes.items():
+                if tx == "fgt" or base is None or c["rest_kwh"] is None \
+                        or base["rest_kwh"] is None:
+                    continue
+                dl = {k: 1e3 * (c["losses_kwh"][k] - base["losses_kwh"][k])
+                      for k in ("gearbox", "motor", "inverter", "battery")}
+                total = 1e3 * (c["battery_kwh"] - base["battery_kwh"])
+                dr = 1e3 * (c["rest_kwh"] - base["rest_kwh"])
+                big = max(dl, key=lambda k: abs(dl[k]))
+                lines.append(
+                    f"{tx.upper()} against FGT, whole powertrain, per CADC: battery energy "
+                    f"{total:+.1f} Wh = wheels, net {dr:+.1f} Wh (mass and recovery) + gearbox "
+                    f"{dl['gearbox']:+.1f} + motor {dl['motor']:+.1f} + inverter "
+                    f"{dl['inverter']:+.1f} + battery {dl['battery']:+.1f} Wh; the largest "
+                    f"loss change is the {big}'s. The motor's traction efficiency "
+                    f"{100 * (base['eta_traction'] or 0):.1f} -> {100 * (c['eta_traction'] or 0):.1f} %"
+                    f" at a mean traction point of {f(base['mean_rpm'], 0)} -> "
+                    f"{f(c['mean_rpm'], 0)} rpm and {f(base['mean_nm'], 0)} -> "
+                    f"{f(c['mean_nm'], 0)} N m.")
+                lines.append("")
+        for tx in ("fgt", "2gt", "3gt"):
             s = runs.get(f"{tx}_powertrain")
             fig = (root / car / f"{tx}_powertrain" / "sizing_pareto.png")
             if s is not None and fig.is_file():

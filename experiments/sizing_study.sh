@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Whole-powertrain study (issue 26): transmission only / + motor / whole powertrain, FGT
-# against 2GT (against 3GT with SIZING_3GT=1), for the Leaf and the Renault Zoe, on the CADC.
+# against 2GT against 3GT (SIZING_3GT=0: without the 3GT), for the Leaf and the Renault Zoe,
+# on the CADC (the whole study ~15 min on the 2-core VM).
 #   bash experiments/sizing_study.sh            # then: python experiments/make_results.py --section sizing
 # Each run is a sized sweep (sizing=motor|powertrain) so that all three stages are costed
 # and massed the same way (docs/models.md 1.5d):
@@ -19,7 +20,7 @@ CYCLE=${SIZING_CYCLE:-cadc}
 GEAR_STEP=${GEAR_STEP:-3}
 MOTOR_GRID="sizing.motor_grid={min:0.6,max:1.4,count:${SIZING_MOTORS:-5}}"
 TX=(fgt 2gt)
-[[ "${SIZING_3GT:-0}" == 1 ]] && TX+=(3gt)
+[[ "${SIZING_3GT:-1}" == 1 ]] && TX+=(3gt)
 
 run() {  # run <car> <transmission> <stage> [overrides...]
   local car=$1 tx=$2 stage=$3; shift 3

@@ -65,6 +65,8 @@ def test_optax_optimizers_reach_a_known_minimum():
         np.testing.assert_allclose(np.asarray(u), np.asarray(target), atol=2e-3)
     with pytest.raises(ValueError, match="optimizer.name"):
         make_optimizer(OptimizerSettings("no_such_optimizer"))
+    with pytest.raises(ValueError, match="optimizer.step_tolerance"):
+        OptimizerSettings("sgd", step_tolerance=-1e-4)
 
 
 def test_variables_box_and_bad_names():

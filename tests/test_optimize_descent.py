@@ -90,7 +90,8 @@ def test_monotone_steps_descend_on_a_tiny_problem(tmp_path):
     prob = _problem(["transmission=fgt", f"cycle.name={cyc}", "gearbox=fixed_efficiency"])
     var = make_variables(1, 17, 85, {}, {})
     x0 = np.array([[40.0, 50.0], [60.0, 35.0], [50.0, 50.0], [45.0, 40.0]])
-    s = OptimizerSettings("sgd", 8, 1.0, 1.0, line_search=(4.0, 1.0, 0.25, 0.0625))
+    s = OptimizerSettings("sgd", 8, 1.0, 1.0, line_search=(4.0, 1.0, 0.25, 0.0625),
+                          step_tolerance=None)
     run = run_starts(prob, RelaxSpec(), var, x0, s, progress=False)
     by = defaultdict(list)
     for h in run["history"]:
@@ -102,6 +103,32 @@ def test_monotone_steps_descend_on_a_tiny_problem(tmp_path):
     # per start and iteration 8 evaluations (4 trials along the update, 4 along the split,
     # no bearings to re-select), 9 iterations with the start's
     assert run["evaluations"] == 4 * 8 * 9
+
+
+def test_the_search_stops_once_no_trial_moves(tmp_path):
+    """``step_tolerance``: the search ends before its iterations once no trial of any start
+    moves a variable by more than the tolerance (box fractions) in two iterations in a row,
+    and what it cuts moves nothing: every start's best value and point equal those of the
+    same search run to the end (the tiny problem above)."""
+    cyc = short_cycle(tmp_path)
+    prob = _problem(["transmission=fgt", f"cycle.name={cyc}", "gearbox=fixed_efficiency"])
+    var = make_variables(1, 17, 85, {}, {})
+    x0 = np.array([[40.0, 50.0], [60.0, 35.0], [50.0, 50.0], [45.0, 40.0]])
+    runs = {}
+    for tol in (None, 1e-4):
+        s = OptimizerSettings("sgd", 40, 1.0, 1.0, line_search=(4.0, 1.0, 0.25, 0.0625),
+                              step_tolerance=tol)
+        runs[tol] = run_starts(prob, RelaxSpec(), var, x0, s, progress=False)
+    full, cut = runs[None], runs[1e-4]
+    assert not full["stopped_early"] and full["iterations_run"] == 40
+    assert cut["stopped_early"] and cut["iterations_run"] < 40
+    last = [h for h in cut["history"] if h["iteration"] >= cut["iterations_run"] - 1]
+    assert len(last) == 2 * len(x0)
+    assert all(h["max_move"] <= 1e-4 for h in last)
+    # a box fraction of 1e-4 is 0.0068 teeth here: the best iterates agree to that
+    np.testing.assert_allclose(cut["best_x"], full["best_x"], atol=68 * 1e-4 * 4)
+    np.testing.assert_allclose(cut["best_value"], full["best_value"], rtol=1e-6)
+    assert cut["evaluations"] < full["evaluations"]
 
 
 def _history(path):

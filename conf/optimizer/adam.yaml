@@ -8,3 +8,4 @@ learning_rate: 0.02          # ~1.4 teeth per step on a 68-tooth box, cosine-dec
 final_lr_fraction: 0.05
 clip_norm: 1.0              # gradient clipped to this norm [kWh per box] (penalty spikes)
 line_search: [4.0, 1.0, 0.25, 0.0625]
+step_tolerance: 1.0e-4      # stop once no trial moves a variable by more than this box fraction, twice in a row (null: all iterations)

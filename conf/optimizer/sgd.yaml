@@ -9,3 +9,4 @@ learning_rate: 1.0          # ~1 tooth per step at a gradient of 0.2 kWh per box
 final_lr_fraction: 1.0      # no decay: the line search sets the step
 clip_norm: 1.0              # gradient clipped to this norm [kWh per box] (penalty spikes)
 line_search: [4.0, 1.0, 0.25, 0.0625]
+step_tolerance: 1.0e-4      # stop once no trial moves a variable by more than this box fraction, twice in a row (null: all iterations)

@@ -153,7 +153,12 @@ class OptimizerSettings:
     moment and stall it for tens of iterations (observed); ``None``: no clipping.
     ``line_search``: the step factors tried at once per iteration (module docstring,
     "Monotone steps"; ``None``: the optax update applied as it is, which may climb);
-    L-BFGS keeps its own zoom line search."""
+    L-BFGS keeps its own zoom line search. ``step_tolerance`` (with ``line_search``): the
+    search stops before ``iterations`` once, in two iterations in a row, no trial of any
+    start moves any variable by more than this fraction of its box (1e-4: 0.007 teeth on a
+    68-tooth box; the rejected steps shrink the scale by the smallest factor, so a start
+    that can no longer descend reaches it in a few iterations); ``None``: every iteration
+    runs."""
 
     name: str = "adam"
     iterations: int = 60
@@ -162,8 +167,12 @@ class OptimizerSettings:
     memory_size: int = 10
     clip_norm: float | None = 1.0
     line_search: tuple | None = (4.0, 1.0, 0.25, 0.0625)
+    step_tolerance: float | None = 1e-4
 
     def __post_init__(self):
+        tol = self.step_tolerance
+        if tol is not None and not (float(tol) >= 0):
+            raise ParameterError("optimizer.step_tolerance", tol, "must be >= 0 or null")
         ls = self.line_search
         if ls is not None:
             ls = tuple(float(f) for f in ls)
@@ -268,7 +277,8 @@ def _search_step(problem, spec, var_static, opt, fixed, rows, factors, init, u, 
     shafts were thicker), all evaluated at once (value and gradient); the best trial is
     taken if it lowers the value, else u is kept and the scale shrunk by the smallest
     factor (module docstring). Returns the new (u, v, g, scale, state, rows) and, of the
-    accepted point, E_ac [kWh], feasibility, acceptance, |g| and the evaluations."""
+    accepted point, E_ac [kWh], feasibility, acceptance, |g|, the evaluations and the
+    largest move of any variable among the trials [box fractions]."""
     var = var_static
 
     def one(u, v, g, scale, state, rows_s):
@@ -332,7 +342,7 @@ def _search_step(problem, spec, var_static, opt, fixed, rows, factors, init, u, 
         rows_n = None if rows_s is None else take(trial_rows[j], rows_s)
         return (take(trials[j], u), take(vk[j], v), g_n, scale_n, state_n, rows_n,
                 aux["energy"][j] * J_TO_KWH, aux["feasible"][j], acc, jnp.linalg.norm(g_n),
-                jnp.asarray(trials.shape[0], jnp.int32))
+                jnp.asarray(trials.shape[0], jnp.int32), jnp.max(jnp.abs(trials - u[None])))
 
     return jax.vmap(one)(u, v, g, scale, state, rows)
 
@@ -376,15 +386,18 @@ def run_starts(problem: Problem, spec: RelaxSpec, var: Variables, x0: np.ndarray
         g = jnp.zeros_like(u)
         scale = jnp.ones((s_n,), dtype)
     n_iter = int(settings.iterations)
+    tol = settings.step_tolerance if search else None
+    still, stopped = 0, None
     for it in range(n_iter + (1 if search else 0)):
         u_prev = np.asarray(u)
         if search:
             init = jnp.asarray(it == 0)
-            u, v, g, scale, state, rows, e, feas, acc, gn, ne = _search_step(
+            u, v, g, scale, state, rows, e, feas, acc, gn, ne, move = _search_step(
                 problem, spec, var_h, opt, fixed, rows, factors * (0.0 if it == 0 else 1.0),
                 init, u, v, g, scale, state)
             vals, x_row = np.asarray(v), np.asarray(var.to_x(u))
-            extra = {"accepted": np.asarray(acc), "step_scale": np.asarray(scale)}
+            extra = {"accepted": np.asarray(acc), "step_scale": np.asarray(scale),
+                     "max_move": np.asarray(move)}
         else:
             step = _lbfgs_step if settings.name == "lbfgs" else _adam_step
             u, state, vals, e, feas, gn, ne = step(problem, spec, var_h, opt, fixed, u, state,
@@ -411,9 +424,19 @@ def run_starts(problem: Problem, spec: RelaxSpec, var: Variables, x0: np.ndarray
                   f"best {best_v[i]:.5f} kWh at {np.round(best_x[i], 3).tolist()}, "
                   f"|grad| {np.median(gn):.3g}, {evals} evaluations, "
                   f"{time.perf_counter() - t0:.1f} s", file=sys.stderr)
+        if tol is not None and it > 0:
+            still = still + 1 if float(np.max(extra["max_move"])) <= tol else 0
+            if still >= 2 and it < n_iter:
+                stopped = it
+                if progress:
+                    print(f"  stopped after iteration {it}: no trial of any start moved a "
+                          f"variable by more than {tol:g} of its box in two iterations",
+                          file=sys.stderr)
+                break
     return {"history": history, "best_x": best_x, "best_value": best_v,
             "best_feasible": best_feas, "evaluations": evals,
-            "rows": None if rows is None else np.asarray(rows)}
+            "rows": None if rows is None else np.asarray(rows),
+            "iterations_run": it, "stopped_early": stopped is not None}
 
 
 class _HashableVariables:
