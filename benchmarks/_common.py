@@ -29,6 +29,22 @@ def compose(overrides: list[str]) -> dict:
     return compose_config(ov)
 
 
+def arg_parser(doc: str, overrides_help: str = "config overrides", repeats: int = 3,
+               repeats_help: str = "timed runs (median)", record: bool = False):
+    """The benchmark scripts' common arguments: Hydra ``overrides``, ``--repeats`` and, for
+    the scripts that record, ``--no-record``; the script adds its own."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=doc,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("overrides", nargs="*", help=overrides_help)
+    ap.add_argument("--repeats", type=int, default=repeats, help=repeats_help)
+    if record:
+        ap.add_argument("--no-record", action="store_true",
+                        help="print only (a loaded machine: no record)")
+    return ap
+
+
 def stats(samples: list[float]) -> dict:
     return {"median": statistics.median(samples), "min": min(samples), "max": max(samples),
             "n": len(samples), "samples": list(samples)}

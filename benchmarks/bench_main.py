@@ -34,7 +34,6 @@ Runs unchanged on a GPU (JAX's default backend decides; the record says which).
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import statistics
@@ -86,15 +85,11 @@ def summarise(runs: list[dict]) -> dict:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("overrides", nargs="*", help="Hydra overrides of the main command")
-    ap.add_argument("--repeats", type=int, default=3, help="timed runs per mode (median)")
+    ap = C.arg_parser(__doc__, "Hydra overrides of the main command",
+                      repeats_help="timed runs per mode (median)", record=True)
     ap.add_argument("--modes", default="cold,warm", help="cold, warm or both")
     ap.add_argument("--screening", default="on,off",
                     help="sweep.screening settings, alternated: on, off or on,off")
-    ap.add_argument("--no-record", action="store_true",
-                    help="print only (a loaded machine: no record)")
     ap.add_argument("--against", metavar="REV",
                     help="alternate with the main command of this older commit (a worktree)")
     args = ap.parse_args(argv)

@@ -18,7 +18,6 @@ not).
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
@@ -59,11 +58,8 @@ def run_once(module: str, overrides: list[str], cache_dir: Path, work: Path) -> 
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("overrides", nargs="*", help="Hydra overrides of both commands")
-    ap.add_argument("--repeats", type=int, default=3, help="timed runs of each (median)")
-    ap.add_argument("--no-record", action="store_true", help="print only")
+    ap = C.arg_parser(__doc__, "Hydra overrides of both commands",
+                      repeats_help="timed runs of each (median)", record=True)
     args = ap.parse_args(argv)
     mach = C.machine()
     print(C.machine_line(mach), flush=True)

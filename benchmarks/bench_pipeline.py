@@ -14,7 +14,6 @@ for bit). Timings on a shared machine are comparable only within one run of this
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 import time
@@ -28,12 +27,9 @@ import _common as C  # noqa: E402
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("overrides", nargs="*", help="config overrides")
+    ap = C.arg_parser(__doc__)
     ap.add_argument("--designs", type=int, default=3072)
     ap.add_argument("--chunk", type=int, default=128)
-    ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args(argv)
 
     from evtx_jax.codesign.problem import DesignResult

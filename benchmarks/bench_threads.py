@@ -69,12 +69,9 @@ def worker(args) -> None:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("overrides", nargs="*", help="config overrides")
+    ap = C.arg_parser(__doc__)
     ap.add_argument("--designs", type=int, default=2048)
     ap.add_argument("--chunk", type=int, default=128)
-    ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--layouts", default=",".join(LAYOUTS))
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
