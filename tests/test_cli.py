@@ -169,6 +169,8 @@ def test_sweep_log_gets_the_run_lines_once(tmp_path):
     for name in ("prefilter", "compile", "evaluate", "best_design", "outputs"):
         assert f"{name} " in ph
     assert f"evaluate {s['timing_s']['phases']['evaluate']:.3f} s" in ph
+    # the CPU use is in cores, not seconds
+    assert f"cpu_use_evaluate {s['timing_s']['cpu_use_evaluate']:.3f} cores" in ph
     assert "designs (100 %)" in log and "\r" not in log
     # the console: every line once (Hydra's console handler does not repeat them)
     console = r.stdout + r.stderr

@@ -92,6 +92,8 @@ def phases_line(summary: dict) -> str | None:
         return None
     ph = t.get("phases") if isinstance(t.get("phases"), dict) else {}
     parts = [f"{k} {v:.3f} s" for k, v in ph.items() if isinstance(v, (int, float))]
-    rest = [f"{k} {v:.3f} s" for k, v in t.items()
+    # timing_s holds seconds, except the CPU use (cores: process CPU time / wall time)
+    unit = lambda k: "cores" if k.startswith("cpu_use") else "s"  # noqa: E731
+    rest = [f"{k} {v:.3f} {unit(k)}" for k, v in t.items()
             if k != "phases" and isinstance(v, (int, float)) and not isinstance(v, bool)]
     return ("phases: " + ", ".join(parts) + "; " if parts else "") + "timing: " + ", ".join(rest)
