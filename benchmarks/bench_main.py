@@ -194,7 +194,7 @@ def against(args, mach) -> None:
             res = {k: summarise(v) for k, v in runs.items()}
             ratio = res["old"]["wall_s"]["median"] / res["new"]["wall_s"]["median"]
             results[mode] = {**res, "speedup": ratio}
-            print(f"{mode}: {rev} {C.fmt(res['old']['wall_s'])}; {head} median "
+            print(f"{mode}: {rev} {C.fmt(res['old']['wall_s'])}; {head} "
                   f"{C.fmt(res['new']['wall_s'])}: {ratio:.2f}x")
             print("  phases of today's median run [s]: " + ", ".join(
                 f"{k} {v:.2f}" for k, v in res["new"]["median_run_phases_s"].items()))

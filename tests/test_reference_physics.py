@@ -36,6 +36,20 @@ from evtx_jax.reference.mesh import MeshConstants, contact_ratio, interference_m
 N_POINTS = 300
 
 
+@pytest.fixture(autouse=True)
+def _float64_at_the_start():
+    """These are float64 comparisons (1e-10 for the bearings): x64 on when each test starts,
+    not only after the one before (conftest). Twice in a default-tier run (pytest-xdist,
+    never reproduced in one process) the bearing case started with x64 off and met float32
+    rounding (8e-8); what left it off in that worker is not found."""
+    import jax
+
+    if not jax.config.jax_enable_x64:
+        jax.config.update("jax_enable_x64", True)
+        jax.clear_caches()
+    yield
+
+
 def _mesh_points(seed):
     """Random pairs (spur and helical, 2 % or more from interference), oil temperatures,
     torques and speeds (zeros included)."""

@@ -132,6 +132,28 @@ def test_baselines_accelerate_in_the_published_order_and_magnitude():
     assert times["model3"] < times["id3"] < times["zoe"] < times["leaf"]
 
 
+def test_performance_columns_do_not_depend_on_a_designs_place_in_the_block():
+    """The sweep computes the performance columns of several chunks in one padded block
+    (``pad=True``): a design's values are bit for bit the same wherever it sits in the
+    block and whatever the other rows are (a shard, a resumed run and the single run group
+    their chunks differently)."""
+    c = compose(["+vehicle=leaf", "transmission=2gt"] + FAST[:2])
+    problem, settings = build_problem(c)
+    ps = build_performance(settings, problem)
+    rng = np.random.default_rng(3)
+    k = rng.integers(20, 80, size=(150, 3))
+    k[:, :2] = np.sort(k[:, :2], axis=1)[:, ::-1]
+    mass = rng.uniform(15.0, 30.0, 150)
+    full = performance_columns(problem, ps, k, mass, block=64, pad=True)
+    perm = rng.permutation(150)
+    moved = performance_columns(problem, ps, k[perm], mass[perm], block=64, pad=True)
+    part = performance_columns(problem, ps, k[:10], mass[:10], block=64, pad=True)
+    for name, v in full.items():
+        assert np.array_equal(v[perm], moved[name], equal_nan=True), name
+        assert np.array_equal(v[:10], part[name], equal_nan=True), name
+    assert np.isfinite(full["accel_0_100_s"]).any()
+
+
 def _rows(path):
     with open(path, newline="") as fh:
         return list(csv.DictReader(fh))

@@ -83,10 +83,11 @@ def _batch(vehicle, motor, gammas, settings, extra_mass, bound):
 
 def performance_columns(problem: Problem, settings: PerformanceSettings, teeth: np.ndarray,
                         gearbox_mass=None, bound: bool = False,
-                        block: int = 4096) -> dict[str, np.ndarray]:
+                        block: int = 4096, pad: bool = False) -> dict[str, np.ndarray]:
     """The performance columns of the designs ``teeth`` ``(B, N+1)`` (float64 arrays),
     with the gearbox masses ``gearbox_mass`` ``(B,)`` [kg] (``None``: 0); in blocks of
-    ``block`` designs (the last padded, so one compilation serves a sweep)."""
+    ``block`` designs (the last padded, so one compilation serves a sweep; ``pad``: also
+    when ``B < block``, so that calls with any ``B`` share it)."""
     teeth = np.asarray(teeth)
     b = teeth.shape[0]
     nt = problem.pinion_teeth
@@ -95,7 +96,7 @@ def performance_columns(problem: Problem, settings: PerformanceSettings, teeth: 
     mass = np.zeros(b) if gearbox_mass is None else np.asarray(gearbox_mass, np.float64)
     mass = np.where(np.isfinite(mass), mass, 0.0)
     out = {k: np.empty(b) for k in PERFORMANCE_COLUMNS}
-    step = max(1, min(block, b))
+    step = max(1, block if pad else min(block, b))
     for s in range(0, b, step):
         g, m = gam[s:s + step], mass[s:s + step]
         n = g.shape[0]

@@ -53,6 +53,13 @@ from evtx_jax.studies.common import (Phases, design_list, design_performance, no
 __all__ = ["run_sweep"]
 
 
+#: chunks whose performance columns are computed in one call, always of PERF_GROUP x chunk
+#: rows (padded: the values depend on the compiled shape, not on a design's place in it, so
+#: shards, resumed runs and the single run agree bit for bit). One call per chunk of 128 cost
+#: the 2GT main job ~2.3 s of host time beside the kernel (docs/performance.md).
+PERF_GROUP = 8
+
+
 def run_sweep(cfg, out_dir: str | Path) -> dict:
     """Exhaustive sweep of a composed config; writes the output contract to ``out_dir``.
 
@@ -169,18 +176,36 @@ def run_sweep(cfg, out_dir: str | Path) -> dict:
         cpu0 = cpu_seconds()
         saver = store if store is not None and write_ck else None
         held = []                      # screening: the chunks, until the exact confirmation
-        with BackgroundWriter() as background:     # the designs file off the critical path
-            for i, n_chunks, res, cached in run_chunks(kernel_problem, mine, chunk, load,
-                                                       saver):
-                rows = mine[i * chunk:(i + 1) * chunk]
-                perf = performance_columns(problem, perf_settings, rows, res["mass"],
-                                           block=chunk)
+        # the performance columns of PERF_GROUP chunks at once (one call per group instead
+        # of per chunk: the per-call cost on the host, measured in docs/performance.md)
+        group, perf_block = [], PERF_GROUP * chunk
+
+        def flush(background):
+            rows = np.concatenate([mine[i * chunk:(i + 1) * chunk] for i, _ in group])
+            perf_all = performance_columns(problem, perf_settings, rows,
+                                           np.concatenate([r["mass"] for _, r in group]),
+                                           block=perf_block, pad=True)
+            at = 0
+            for i, res in group:
+                m = res["energy"].shape[0]
+                perf = {k: v[at:at + m] for k, v in perf_all.items()}
+                at += m
                 req_ok = requirement_mask(perf, req)
                 if screen is None:
                     take(i, {**res, **perf}, req_ok, background)
                 else:
                     held.append((i, res, perf, req_ok))
+            group.clear()
+
+        with BackgroundWriter() as background:     # the designs file off the critical path
+            for i, n_chunks, res, cached in run_chunks(kernel_problem, mine, chunk, load,
+                                                       saver):
+                group.append((i, res))
+                if len(group) == PERF_GROUP:
+                    flush(background)
                 progress(i, n_chunks, None if cached else res)
+            if group:
+                flush(background)
             if screen is not None:
                 fields = tuple(DesignResult.__dataclass_fields__)
                 screened = {k: np.concatenate([h[1][k] for h in held]) for k in fields}
