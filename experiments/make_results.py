@@ -731,13 +731,14 @@ def energy_causes(run: Path, s: dict) -> dict | None:
     where the run has no loss split (a run written before the explorer)."""
     import numpy as np
 
+    from evtx_jax.units import RADS_TO_RPM
+
     b = s.get("best", {})
     loss = b.get("loss_energy_kwh")
     det = run / "designs_detail.npz"
     if not loss or not det.is_file():
         return None
     d = np.load(det)
-    dt = float(np.median(np.diff(d["time"]))) if len(d["time"]) > 1 else 1.0
     w, t, pac = (np.asarray(d[f"series_{k}"][0], np.float64) for k in ("omega_m", "torque_m",
                                                                        "p_ac"))
     pm = w * t
@@ -752,11 +753,9 @@ def energy_causes(run: Path, s: dict) -> dict | None:
     wts = np.where(tr, pm, 0.0)
     return {"losses_kwh": groups, "rest_kwh": rest, "battery_kwh": e_batt,
             "eta_traction": float(pm[tr].sum() / pac[tr].sum()) if tr.any() else None,
-            "eta_regen": float(-pac[rg].sum() / -pm[rg].sum()) if rg.any() and pm[rg].sum()
-            else None,
-            "mean_rpm": float((wts * w).sum() / wts.sum() * 60 / (2 * np.pi)) if tr.any() else None,
-            "mean_nm": float((wts * t).sum() / wts.sum()) if tr.any() else None,
-            "dt": dt}
+            "eta_regen": float(-pac[rg].sum() / -pm[rg].sum()) if rg.any() else None,
+            "mean_rpm": float((wts * w).sum() / wts.sum() * RADS_TO_RPM) if tr.any() else None,
+            "mean_nm": float((wts * t).sum() / wts.sum()) if tr.any() else None}
 
 
 def section_sizing(out: Path, figdir: Path, lines: list[str]) -> None:

@@ -28,6 +28,9 @@ from pathlib import Path
 
 import yaml
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from make_results import load as load_summary  # noqa: E402  (one reader of run summaries)
+
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "experiments" / "out" / "vehicle_library"
 RESULTS = ROOT / "docs" / "results.md"
@@ -143,16 +146,13 @@ def table(step_2gt: int, cycle: str) -> str:
 
 
 def _load(car: str, run_name: str):
-    f = OUT / f"{car}_{run_name}" / "summary.json"
-    e = OUT / f"{car}_{run_name}" / "error.txt"
+    """The run's error line (error.txt), else its summary (an evaluate's one design read as
+    its ``best``, :func:`make_results.load`), else None."""
+    d = OUT / f"{car}_{run_name}"
+    e = d / "error.txt"
     if e.is_file():
         return {"error": e.read_text().strip()}
-    if not f.is_file():
-        return None
-    s = json.loads(f.read_text())
-    if "best" not in s and isinstance(s.get("design"), dict):   # an evaluate's one design
-        s["best"] = s["design"]
-    return s
+    return load_summary(d)
 
 
 def write_section(text: str) -> None:

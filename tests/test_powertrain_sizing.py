@@ -220,4 +220,3 @@ def test_sized_sweep_writes_its_explorer_with_the_best_sizes_panels(cyc, tmp_pat
     best = s["best"]["teeth"]
     np.testing.assert_array_equal(np.asarray(d["teeth"])[0],
                                   list(best["gears"]) + [best["final_drive"]])
-
