@@ -173,3 +173,63 @@ def test_unkeyable_calls_take_the_plain_path(export_dir):
     out = exported.cached_call("unkeyable", lambda s: {"y": s.fn(s.x)}, m)
     np.testing.assert_allclose(np.asarray(out["y"]), np.sin(np.arange(3.0)))
     assert not list(export_dir.glob("*.jaxexport"))
+
+
+def test_concurrent_first_calls_of_a_kernel_trace_and_compile_it_once(export_dir):
+    """Two threads asking at once for a kernel not yet loaded (the run and its background
+    warm-up, studies.common.warm_kernels): one traces, exports and compiles it, the other
+    waits for it; both get the result."""
+    import threading
+    import time
+
+    traced = []
+
+    def fn(x):
+        traced.append(1)
+        time.sleep(0.3)              # widen the window in which the second thread arrives
+        return {"y": 2.0 * x + 1.0}
+
+    x = jnp.arange(4.0)
+    out = [None, None]
+
+    def call(i):
+        out[i] = exported.cached_call("concurrent_test", fn, x)
+
+    threads = [threading.Thread(target=call, args=(i,)) for i in range(2)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert len(traced) == 1
+    for o in out:
+        np.testing.assert_array_equal(np.asarray(o["y"]), [1.0, 3.0, 5.0, 7.0])
+    assert exported._KEY_LOCKS == {}
+    assert len(list(export_dir.glob("concurrent_test-*.jaxexport"))) == 1
+
+
+def test_warm_up_loads_every_kernel_the_end_of_a_run_calls(cyc, export_dir, monkeypatch):
+    """After the warm-up of a run's end (on one design), the best design's time series and
+    performance block, the figures' motor and gearbox maps (another gear) and the explorer's
+    panels of other designs need no new kernel: the warm-up's calls have the run's keys."""
+    from evtx_jax.explore.detail import compute_detail
+    from evtx_jax.gearbox.maps import efficiency_map
+    from evtx_jax.report.figures import _motor_grid
+    from evtx_jax.studies.common import design_performance, warm_kernels
+
+    problem, settings = build_problem(_cfg(cyc))
+    for th in warm_kernels(problem, settings, TEETH[0], figures=True, explorer=True):
+        th.join()
+    loaded = set(exported._LOADED)
+    assert len(loaded) >= 6          # time series, performance, motor map, envelope, gearbox map, panels
+    new = []
+    real = exported._load_or_export
+    monkeypatch.setattr(exported, "_load_or_export",
+                        lambda name, *a: new.append(name) or real(name, *a))
+    res, _ = exported.simulate_design(problem, jnp.asarray(TEETH[1], jnp.int32))
+    block = design_performance(problem, settings, TEETH[1], res)
+    assert block and all(np.isfinite(v) for v in block.values() if isinstance(v, float))
+    _motor_grid(problem.motor)
+    efficiency_map(problem, TEETH[1], 1, call=exported.cached_call)
+    detail = compute_detail(problem, [(f"d{i}", t) for i, t in enumerate(TEETH)])
+    assert detail["teeth"].shape == TEETH.shape
+    assert new == []

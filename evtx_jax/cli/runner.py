@@ -56,10 +56,17 @@ def hydra_command(config_name: str, study: Callable[[], Callable], result: Calla
         return None
 
     def main():
-        with cli_errors():
-            check_run_dir_overrides(sys.argv[1:])
-            with hydra_errors(sys.argv[1:]):     # Hydra's own errors in the one format
-                _hydra_main()
+        try:
+            with cli_errors():
+                check_run_dir_overrides(sys.argv[1:])
+                with hydra_errors(sys.argv[1:]):     # Hydra's own errors in the one format
+                    _hydra_main()
+        except SystemExit as e:
+            # an error or Ctrl-C (its line printed, its files written): leave the same way,
+            # without waiting for a background compilation (studies.common.warm_kernels)
+            if e.code is None or isinstance(e.code, int):
+                fast_exit(e.code or 0)
+            raise
         fast_exit(0)        # everything is written: skip the interpreter's teardown
 
     main.hydra_main = _hydra_main

@@ -29,10 +29,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from evtx_jax.codesign.problem import Problem
-from evtx_jax.powertrain.performance import PerformanceSettings, performance
+from evtx_jax.powertrain.performance import Performance, PerformanceSettings, performance
 
 __all__ = ["Requirements", "PERFORMANCE_COLUMNS", "performance_columns", "requirement_mask",
-           "prefilter_requirements", "unmet_requirement"]
+           "prefilter_requirements", "unmet_requirement", "performance_batch"]
 
 #: The designs-file columns of the performance figures, in file order, with their CSV format.
 PERFORMANCE_COLUMNS = {"accel_0_100_s": ".4f", "elasticity_80_120_s": ".4f",
@@ -64,30 +64,47 @@ class Requirements:
         return field[4:]
 
 
-def _columns(perf) -> dict[str, np.ndarray]:
+def _columns(perf: dict) -> dict[str, np.ndarray]:
     return {
-        "accel_0_100_s": np.asarray(perf.accel_time, np.float64),
-        "elasticity_80_120_s": np.asarray(perf.elasticity_time, np.float64),
-        "top_speed_kmh": np.asarray(perf.top_speed, np.float64) * 3.6,
-        "top_speed_grade_kmh": np.asarray(perf.top_speed_grade, np.float64) * 3.6,
-        "gradeability_launch_percent": np.asarray(perf.gradeability_launch, np.float64) * 100.0,
-        "gradeability_at_speed_percent": np.asarray(perf.gradeability_speed, np.float64) * 100.0,
+        "accel_0_100_s": np.asarray(perf["accel_time"], np.float64),
+        "elasticity_80_120_s": np.asarray(perf["elasticity_time"], np.float64),
+        "top_speed_kmh": np.asarray(perf["top_speed"], np.float64) * 3.6,
+        "top_speed_grade_kmh": np.asarray(perf["top_speed_grade"], np.float64) * 3.6,
+        "gradeability_launch_percent": np.asarray(perf["gradeability_launch"], np.float64) * 100.0,
+        "gradeability_at_speed_percent": np.asarray(perf["gradeability_speed"], np.float64) * 100.0,
     }
 
 
-@eqx.filter_jit
-def _batch(vehicle, motor, gammas, settings, extra_mass, bound):
-    return jax.vmap(lambda g, m: performance(vehicle, motor, g, settings, m, 0.0, bound))(
+def performance_batch(vehicle, motor, gammas, settings, extra_mass, bound: bool) -> dict:
+    """:func:`~evtx_jax.powertrain.performance.performance` of a batch: ``gammas`` (B, N)
+    total ratios, ``extra_mass`` (B,) [kg]; the fields of
+    :class:`~evtx_jax.powertrain.performance.Performance` as a dict of (B,) arrays
+    (traceable; the ``kernel`` of :func:`performance_columns` calls it)."""
+    perf = jax.vmap(lambda g, m: performance(vehicle, motor, g, settings, m, 0.0, bound))(
         gammas, extra_mass)
+    return {f: getattr(perf, f) for f in Performance.__dataclass_fields__}
+
+
+_batch = eqx.filter_jit(performance_batch)
+
+
+def _jitted(fn, *args):
+    return _batch(*args)
 
 
 def performance_columns(problem: Problem, settings: PerformanceSettings, teeth: np.ndarray,
                         gearbox_mass=None, bound: bool = False,
-                        block: int = 4096, pad: bool = False) -> dict[str, np.ndarray]:
+                        block: int = 4096, pad: bool = False,
+                        kernel=None) -> dict[str, np.ndarray]:
     """The performance columns of the designs ``teeth`` ``(B, N+1)`` (float64 arrays),
     with the gearbox masses ``gearbox_mass`` ``(B,)`` [kg] (``None``: 0); in blocks of
     ``block`` designs (the last padded, so one compilation serves a sweep; ``pad``: also
-    when ``B < block``, so that calls with any ``B`` share it)."""
+    when ``B < block``, so that calls with any ``B`` share it).
+
+    ``kernel(fn, *args)`` calls :func:`performance_batch` (``fn``) on a block (default: one
+    ``eqx.filter_jit``, traced once per process; the studies pass the exported-kernel cache,
+    :func:`evtx_jax.engine.kernels.performance_kernel`, so that a run does not trace it
+    again)."""
     teeth = np.asarray(teeth)
     b = teeth.shape[0]
     nt = problem.pinion_teeth
@@ -103,8 +120,9 @@ def performance_columns(problem: Problem, settings: PerformanceSettings, teeth: 
         if n < step:                                   # pad: one shape per sweep
             g = np.concatenate([g, np.repeat(g[-1:], step - n, 0)])
             m = np.concatenate([m, np.repeat(m[-1:], step - n, 0)])
-        perf = _batch(problem.vehicle, problem.motor, jnp.asarray(g, dtype), settings,
-                      jnp.asarray(m, dtype), bound)
+        perf = (kernel or _jitted)(performance_batch, problem.vehicle, problem.motor,
+                                   jnp.asarray(g, dtype), settings, jnp.asarray(m, dtype),
+                                   bool(bound))
         for k, v in _columns(perf).items():
             out[k][s:s + n] = v[:n]
     return out
@@ -121,12 +139,13 @@ def requirement_mask(cols: dict[str, np.ndarray], req: Requirements) -> np.ndarr
 
 
 def prefilter_requirements(problem: Problem, settings: PerformanceSettings, req: Requirements,
-                           designs: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+                           designs: np.ndarray,
+                           kernel=None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """(mask, bound columns): the designs whose optimistic bound meets ``req`` (lossless:
     a design dropped fails with any gearbox). All True when no limit is on."""
     if not req.active() or designs.shape[0] == 0:
         return np.ones(designs.shape[0], dtype=bool), {}
-    cols = performance_columns(problem, settings, designs, bound=True)
+    cols = performance_columns(problem, settings, designs, bound=True, kernel=kernel)
     return requirement_mask(cols, req), cols
 
 

@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import threading
 from typing import Callable, NamedTuple
 import tempfile
 from collections import OrderedDict
@@ -62,7 +63,7 @@ from evtx_jax.codesign.problem import Problem, point_costs_batch, result_fields,
 
 __all__ = ["set_export_dir", "export_dir", "cached_call", "simulate_design", "source_digest",
            "kernel_key", "jitted", "chunk_kernel", "cycle_key", "default_cache_dir",
-           "enable_compile_cache", "design_losses"]
+           "enable_compile_cache", "design_losses", "performance_kernel"]
 
 _DIR: list = [None]                 # the directory of the exported kernels (None: off)
 _LOADED: "OrderedDict[str, object]" = OrderedDict()   # key -> jitted call (most recent last)
@@ -71,6 +72,8 @@ _MEMO: dict = {}                    # name -> (memo object, last argument's sign
 _SOURCE: list = [None]
 _PRUNED: list = [None]
 _STATIC_TYPES = (bool, int, float, complex, str, type(None))
+_LOCK = threading.Lock()            # guards _LOADED and _KEY_LOCKS
+_KEY_LOCKS: dict = {}               # key -> the lock its first load and call hold
 
 
 def default_cache_dir() -> Path:
@@ -345,15 +348,32 @@ def cached_call(name: str, fn, *args, extra=(), memo=None, fallback=None):
     key, is_arr, static, treedef = k
     leaves = jax.tree_util.tree_leaves(args)
     arrays = [x for x, a in zip(leaves, is_arr) if a]
-    call = _LOADED.get(key)
-    if call is None:
+    with _LOCK:
+        call = _LOADED.get(key)
+        if call is not None:
+            _LOADED.move_to_end(key)
+            first = None
+        else:
+            first = _KEY_LOCKS.setdefault(key, threading.Lock())
+    if first is None:
+        return call(*arrays)
+    # the first call of a kernel in this process (its load or export, and its compilation at
+    # the call) holds the kernel's own lock: a second thread asking for it (the background
+    # warm-up of :func:`evtx_jax.studies.common.warm_kernels` and the run itself) waits for
+    # that one instead of tracing and compiling it again
+    with first:
+        with _LOCK:
+            call = _LOADED.get(key)
+        if call is not None:
+            return call(*arrays)
         call = _load_or_export(name, fn, key, is_arr, static, treedef, arrays)
-        _LOADED[key] = call
-        while len(_LOADED) > _MAX_LOADED:
-            _LOADED.popitem(last=False)
-    else:
-        _LOADED.move_to_end(key)
-    return call(*arrays)
+        out = call(*arrays)
+        with _LOCK:
+            _LOADED[key] = call
+            while len(_LOADED) > _MAX_LOADED:
+                _LOADED.popitem(last=False)
+            _KEY_LOCKS.pop(key, None)
+        return out
 
 
 # ------------------------------------------------------------------ the best design
@@ -390,3 +410,11 @@ def design_losses(problem, teeth) -> dict:
 
     out = cached_call("design_detail", _design_detail, problem, jnp.asarray(teeth, jnp.int32))
     return jax.tree_util.tree_map(np.asarray, out)
+
+
+# ------------------------------------------------------------------ performance columns
+def performance_kernel(fn, *args):
+    """The ``kernel`` of :func:`evtx_jax.codesign.requirements.performance_columns`: its
+    batch function ``fn`` through the export cache (traced once per package version and
+    block shape, not in every process: ~0.5 s a shape on the development VM)."""
+    return cached_call("performance_columns", fn, *args)

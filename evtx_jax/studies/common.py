@@ -15,10 +15,10 @@ from evtx_jax.codesign.prefilter import prefilter_lossless
 from evtx_jax.codesign.problem import Problem
 from evtx_jax.config import (ConfigError, Settings, build_design_space, build_problem,
                              load_settings, set_precision)
-from evtx_jax.engine.kernels import enable_compile_cache
+from evtx_jax.engine.kernels import enable_compile_cache, performance_kernel
 
 __all__ = ["prepare_out_dir", "problem_and_settings", "design_list", "Phases", "preload_plots",
-           "requirement_prefilter", "design_performance", "no_design_meets"]
+           "requirement_prefilter", "design_performance", "no_design_meets", "warm_kernels"]
 
 
 def prepare_out_dir(out_dir: str | Path) -> Path:
@@ -108,7 +108,8 @@ def requirement_prefilter(problem: Problem, settings: Settings, designs: np.ndar
     req = build_requirements(settings)
     if not req.active() or designs.shape[0] == 0:
         return None
-    ok, cols = prefilter_requirements(problem, build_performance(settings, problem), req, designs)
+    ok, cols = prefilter_requirements(problem, build_performance(settings, problem), req, designs,
+                                      kernel=performance_kernel)
     bad = unmet_requirement(cols, req)
     if bad is not None:
         field, limit, best = bad
@@ -148,7 +149,8 @@ def design_performance(problem: Problem, settings: Settings, teeth, res) -> dict
     from evtx_jax.report.outputs import performance_block
 
     cols = performance_columns(problem, build_performance(settings, problem),
-                               np.asarray(teeth)[None], np.asarray([float(res.mass)]), block=1)
+                               np.asarray(teeth)[None], np.asarray([float(res.mass)]), block=1,
+                               kernel=performance_kernel)
     return performance_block(cols)
 
 
@@ -162,6 +164,67 @@ def preload_plots() -> None:
         except Exception:       # the figures' own import reports it
             pass
     threading.Thread(target=load, name="evtx-preload-plots", daemon=True).start()
+
+
+def warm_kernels(problem: Problem, settings: Settings, teeth, figures: bool,
+                 explorer: bool) -> list[threading.Thread]:
+    """Load or compile, in two background threads, the kernels that the end of a run calls
+    (the best design's time series and performance block, with ``explorer`` the explorer's
+    panels; with ``figures`` the motor map and the gearbox map of the figures), by calling
+    them once on the design ``teeth`` (any design of the run: the kernels depend on the
+    shapes, not on the values), while the main thread compiles or loads the chunk kernels
+    and runs the chunks.
+
+    On a cold cache each of these is a separate XLA compilation of several seconds that
+    would otherwise run one after the other at the end of the run, on one core; here they
+    run beside the chunk kernels' compilation, on the core it leaves free. The calls are the
+    run's own (the same functions, shapes and kernel keys), and
+    :func:`evtx_jax.engine.kernels.cached_call` lets a kernel's first load and compilation
+    happen once, a second thread waiting for it; nothing of the results is kept. A failure
+    here is ignored: the run's own call raises it where it belongs. Returns the threads
+    (the run joins them before it returns)."""
+    import jax.numpy as jnp
+
+    from evtx_jax.engine.kernels import cached_call, simulate_design
+
+    t = np.asarray(teeth)
+
+    def design():
+        from evtx_jax.codesign.requirements import performance_columns
+        from evtx_jax.config import build_performance
+
+        simulate_design(problem, jnp.asarray(t, jnp.int32))
+        performance_columns(problem, build_performance(settings, problem), t[None],
+                            np.zeros(1), block=1, kernel=performance_kernel)
+        if explorer:
+            from evtx_jax.explore.detail import compute_detail
+
+            compute_detail(problem, [("warm-up", t)])
+
+    def maps():
+        from evtx_jax.gearbox.maps import efficiency_map, supports
+        from evtx_jax.report.figures import _motor_grid
+
+        if supports(problem.gearbox):
+            efficiency_map(problem, t, 0, call=cached_call)
+        _motor_grid(problem.motor)
+
+    def quiet(fn):
+        def run():
+            try:
+                fn()
+            except Exception:       # noqa: BLE001: the run's own call reports it
+                pass
+        return run
+
+    # not daemons: an interpreter that ends while one compiles waits for it (a daemon thread
+    # inside XLA at the interpreter's teardown aborts the process); the command line leaves
+    # by os._exit on every path (evtx_jax.cli.runner), so Ctrl-C does not wait
+    threads = [threading.Thread(target=quiet(f), name=f"evtx-warm-{f.__name__}")
+               for f in ([design, maps] if figures else [design])]
+    for th in threads:
+        th.start()
+    return threads
 
 
 class Phases:

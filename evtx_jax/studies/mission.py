@@ -52,7 +52,7 @@ from evtx_jax.errors import ParameterError
 from evtx_jax.codesign.problem import DesignResult
 from evtx_jax.engine.checkpoints import CheckpointStore
 from evtx_jax.engine.chunks import evaluate_with_checkpoints
-from evtx_jax.engine.kernels import enable_compile_cache
+from evtx_jax.engine.kernels import enable_compile_cache, performance_kernel
 from evtx_jax.report.outputs import (best_block, design_table, device_description,
                                      performance_block, print_summary, write_table_csv)
 from evtx_jax.report.summary import summary_header, write_summary
@@ -194,7 +194,8 @@ def run_mission(cfg, out_dir: str | Path, one_design: bool = False) -> dict:
     feasible = np.isfinite(r["energy"])
     # the performance figures (a property of the car and the design, not of a cycle) and
     # the requirements on them
-    perf = performance_columns(p0, build_performance(c, p0), designs, r["mass"])
+    perf = performance_columns(p0, build_performance(c, p0), designs, r["mass"],
+                               kernel=performance_kernel)
     req = build_requirements(c)
     if feasible.any() and not (feasible & requirement_mask(perf, req)).any():
         raise no_design_meets(req, int(feasible.sum()), "follow every cycle of the mission")

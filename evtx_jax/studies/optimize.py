@@ -36,7 +36,7 @@ from evtx_jax.codesign.relaxed import RelaxSpec, apply_parameters, current_param
 from evtx_jax.config import (ConfigError, build_design_space, build_problem, load_settings,
                              set_precision)
 from evtx_jax.engine.chunks import design_energies
-from evtx_jax.engine.kernels import enable_compile_cache, simulate_design
+from evtx_jax.engine.kernels import enable_compile_cache, performance_kernel, simulate_design
 from evtx_jax.errors import ParameterError
 from evtx_jax.report.objectives import with_objectives
 from evtx_jax.report.outputs import best_block, device_description
@@ -290,7 +290,8 @@ def _energies_meeting_targets(p, settings, designs, chunk) -> np.ndarray:
     if not req.active():
         return e
     perf = performance_columns(p, build_performance(settings, p), designs,
-                               np.asarray(res.mass, float), block=chunk)
+                               np.asarray(res.mass, float), block=chunk,
+                               kernel=performance_kernel)
     return np.where(requirement_mask(perf, req), e, np.inf)
 
 
@@ -381,7 +382,8 @@ def _sized_result(problem, settings, teeth, params, res) -> dict:
     wh = float(res.battery_energy) * J_TO_KWH * 1000.0 / km
     rng = 1000.0 * cap / wh if np.isfinite(wh) and wh > 0 else 0.0
     perf = performance_columns(p, build_performance(settings, p), np.asarray(teeth)[None],
-                               np.asarray([float(res.mass)]), block=1)
+                               np.asarray([float(res.mass)]), block=1,
+                               kernel=performance_kernel)
     cost = powertrain_cost(build_cost_model(settings.objective.cost), float(p.motor.max_power),
                            cap, p.n_gears + 1, float(res.mass), wh)
     s = settings.sizing

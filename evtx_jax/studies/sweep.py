@@ -38,7 +38,7 @@ from evtx_jax.config import (ConfigError, build_performance, build_requirements,
 from evtx_jax.engine.background import BackgroundWriter
 from evtx_jax.engine.checkpoints import CheckpointStore
 from evtx_jax.engine.chunks import Progress, cpu_seconds, run_chunks, time_compile
-from evtx_jax.engine.kernels import simulate_design
+from evtx_jax.engine.kernels import performance_kernel, simulate_design
 from evtx_jax.engine.screening import confirm_exactly
 from evtx_jax.codesign import screening as screening_rules
 from evtx_jax.engine.shards import SHARD_FILE, shard_rows, write_shard_file
@@ -48,7 +48,8 @@ from evtx_jax.report.artifacts import PROOF_KEY, designs_proof
 from evtx_jax.report.summary import finish_sweep, sweep_summary
 from evtx_jax.report.ties import TieTracker
 from evtx_jax.studies.common import (Phases, design_list, design_performance, no_design_meets,
-                                     prepare_out_dir, preload_plots, problem_and_settings)
+                                     prepare_out_dir, preload_plots, problem_and_settings,
+                                     warm_kernels)
 
 __all__ = ["run_sweep"]
 
@@ -162,8 +163,13 @@ def run_sweep(cfg, out_dir: str | Path) -> dict:
         t_write += time.perf_counter() - tw
 
     n_written = 0                      # rows of the designs file (written in the background)
+    warm = []                          # the background warm-up of the end's kernels
     early_best = None                  # screening: (row, simulation) of the optimum
     if mine.shape[0]:
+        # the kernels of the run's end (best design, figures, explorer) in the background,
+        # beside the chunk kernels' compilation (common.warm_kernels)
+        warm = warm_kernels(problem, settings, mine[0], figures=shard is None and run.plots,
+                            explorer=shard is None and run.explorer)
         # compile once, timed apart from the evaluation
         t_compile, _ = time_compile(kernel_problem, mine, chunk)
         if screen is not None:                     # the exact kernel of the confirmation
@@ -184,7 +190,8 @@ def run_sweep(cfg, out_dir: str | Path) -> dict:
             rows = np.concatenate([mine[i * chunk:(i + 1) * chunk] for i, _ in group])
             perf_all = performance_columns(problem, perf_settings, rows,
                                            np.concatenate([r["mass"] for _, r in group]),
-                                           block=perf_block, pad=True)
+                                           block=perf_block, pad=True,
+                                           kernel=performance_kernel)
             at = 0
             for i, res in group:
                 m = res["energy"].shape[0]
@@ -269,6 +276,8 @@ def run_sweep(cfg, out_dir: str | Path) -> dict:
             from evtx_jax.explore.hook import finish_with_explorer
 
             summary = finish_with_explorer(out, problem, summary)
+        for th in warm:                         # done by now: their kernels were all used
+            th.join()
         return summary
     # a shard: its own summary (no figures) and shard.json, written last
     shard_counts = {**counts, "n_evaluated": int(mine.shape[0])}
@@ -306,6 +315,8 @@ def run_sweep(cfg, out_dir: str | Path) -> dict:
         print_summary(summary, out)
     else:
         print(f"  shard {shard[0]}/{shard[1]}: no feasible design; outputs: {out}")
+    for th in warm:
+        th.join()
     return summary
 
 
