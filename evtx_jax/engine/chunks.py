@@ -41,11 +41,11 @@ __all__ = ["run_chunks", "evaluate_designs", "evaluate_with_checkpoints", "desig
            "iter_chunks", "design_sharding", "time_compile", "cpu_seconds", "Progress"]
 
 
-def _evaluate_chunk(problem: Problem, teeth: Int[Array, "c N1"]) -> DesignResult:
+def _evaluate_chunk(problem: Problem, teeth: Int[Array | np.ndarray, "c N1"]) -> DesignResult:
     """``evaluate_batch(problem, teeth)`` through the cycle's two kernels: kept across
     processes by :func:`evtx_jax.engine.kernels.cached_call` when the compilation cache is on (one
     device), else (and for a problem that cannot be keyed) their in-process ``filter_jit``."""
-    rest = eqx.tree_at(lambda p: p.cycle, problem, None)
+    rest = _without_cycle(problem)
     k = kernels.chunk_kernel(problem.cycle)
     extra = kernels.cycle_key(problem.cycle)
     pc = kernels.cached_call("sweep_points", k.points, rest, teeth, extra=extra, memo=problem,
@@ -53,6 +53,20 @@ def _evaluate_chunk(problem: Problem, teeth: Int[Array, "c N1"]) -> DesignResult
     out = kernels.cached_call("sweep_solve", k.solve, rest, pc, extra=extra, memo=problem,
                                fallback=k.solve_jit)
     return DesignResult(**out)
+
+
+_REST: list = [None]                # (problem, problem without its cycle) of the last chunk
+
+
+def _without_cycle(problem: Problem) -> Problem:
+    """``problem`` with its cycle ``None`` (the kernels' traced part; the cycle is their
+    constant), kept for the last problem: ``eqx.tree_at`` rebuilds the whole tree (~0.7 ms,
+    once per chunk of a sweep before)."""
+    hit = _REST[0]                  # one tuple, read once: safe beside other threads
+    if hit is None or hit[0] is not problem:
+        hit = (problem, eqx.tree_at(lambda p: p.cycle, problem, None))
+        _REST[0] = hit
+    return hit[1]
 
 
 def design_sharding() -> NamedSharding | None:
@@ -81,7 +95,10 @@ def _dispatch_chunk(problem: Problem, block: np.ndarray, chunk_size: int):
         n_dev = sharding.mesh.size
         rows = -(-chunk_size // n_dev) * n_dev
     x = _pad_rows(block, rows)
-    x = jnp.asarray(x) if sharding is None else jax.device_put(x, sharding)
+    # one device: the numpy block goes to the compiled call as it is (jnp.asarray stages it
+    # through an eager op, which waited ~0.8 ms behind the running chunks on the host)
+    x = np.ascontiguousarray(x, jax.dtypes.canonicalize_dtype(x.dtype)) if sharding is None \
+        else jax.device_put(x, sharding)
     return _evaluate_chunk(problem, x), m
 
 
