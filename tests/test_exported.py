@@ -177,7 +177,7 @@ def test_unkeyable_calls_take_the_plain_path(export_dir):
 
 def test_concurrent_first_calls_of_a_kernel_trace_and_compile_it_once(export_dir):
     """Two threads asking at once for a kernel not yet loaded (the run and its background
-    warm-up, studies.common.warm_kernels): one traces, exports and compiles it, the other
+    warm-up, studies.common.WarmUp): one traces, exports and compiles it, the other
     waits for it; both get the result."""
     import threading
     import time
@@ -214,11 +214,10 @@ def test_warm_up_loads_every_kernel_the_end_of_a_run_calls(cyc, export_dir, monk
     from evtx_jax.explore.detail import compute_detail
     from evtx_jax.gearbox.maps import efficiency_map
     from evtx_jax.report.figures import _motor_grid
-    from evtx_jax.studies.common import design_performance, warm_kernels
+    from evtx_jax.studies.common import WarmUp, design_performance
 
     problem, settings = build_problem(_cfg(cyc))
-    for th in warm_kernels(problem, settings, TEETH[0], figures=True, explorer=True):
-        th.join()
+    WarmUp().start(problem, settings, TEETH[0], figures=True, explorer=True).join()
     loaded = set(exported._LOADED)
     assert len(loaded) >= 6          # time series, performance, motor map, envelope, gearbox map, panels
     new = []
@@ -233,3 +232,30 @@ def test_warm_up_loads_every_kernel_the_end_of_a_run_calls(cyc, export_dir, monk
     detail = compute_detail(problem, [(f"d{i}", t) for i, t in enumerate(TEETH)])
     assert detail["teeth"].shape == TEETH.shape
     assert new == []
+
+
+def test_a_run_that_raises_leaves_no_warm_up_thread_behind(cyc, tmp_path, monkeypatch):
+    """The warm-up of a run's end is stopped and joined on the way out of a run that raises
+    (a process that goes on must not have it tracing under the next run's precision)."""
+    import threading
+    import time
+
+    from evtx_jax.studies import sweep as study
+
+    def boom(*a, **k):
+        raise RuntimeError("after the evaluation")
+
+    monkeypatch.setattr(study, "sweep_summary", boom)
+    real = exported.simulate_design          # the warm-up's (the run imported its own)
+
+    def slow(*a):
+        time.sleep(2.0)                      # still warming up when the run raises
+        return real(*a)
+
+    monkeypatch.setattr(exported, "simulate_design", slow)
+    c = _cfg(cyc, ["transmission=fgt", "sweep.max_designs=64", "sweep.progress=false",
+                   "sweep.checkpoint=false", "sweep.resume=false"])
+    c["sweep"]["precision"] = "float32"
+    with pytest.raises(RuntimeError, match="after the evaluation"):
+        study.run_sweep(c, tmp_path / "run")
+    assert [t.name for t in threading.enumerate() if t.name.startswith("evtx-warm")] == []

@@ -63,7 +63,7 @@ def hydra_command(config_name: str, study: Callable[[], Callable], result: Calla
                     _hydra_main()
         except SystemExit as e:
             # an error or Ctrl-C (its line printed, its files written): leave the same way,
-            # without waiting for a background compilation (studies.common.warm_kernels)
+            # without waiting for a background compilation (studies.common.WarmUp)
             if e.code is None or isinstance(e.code, int):
                 fast_exit(e.code or 0)
             raise

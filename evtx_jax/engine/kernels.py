@@ -359,7 +359,7 @@ def cached_call(name: str, fn, *args, extra=(), memo=None, fallback=None):
         return call(*arrays)
     # the first call of a kernel in this process (its load or export, and its compilation at
     # the call) holds the kernel's own lock: a second thread asking for it (the background
-    # warm-up of :func:`evtx_jax.studies.common.warm_kernels` and the run itself) waits for
+    # warm-up of :class:`evtx_jax.studies.common.WarmUp` and the run itself) waits for
     # that one instead of tracing and compiling it again
     with first:
         with _LOCK:

@@ -18,7 +18,7 @@ from evtx_jax.config import (ConfigError, Settings, build_design_space, build_pr
 from evtx_jax.engine.kernels import enable_compile_cache, performance_kernel
 
 __all__ = ["prepare_out_dir", "problem_and_settings", "design_list", "Phases", "preload_plots",
-           "requirement_prefilter", "design_performance", "no_design_meets", "warm_kernels"]
+           "requirement_prefilter", "design_performance", "no_design_meets", "WarmUp"]
 
 
 def prepare_out_dir(out_dir: str | Path) -> Path:
@@ -166,65 +166,91 @@ def preload_plots() -> None:
     threading.Thread(target=load, name="evtx-preload-plots", daemon=True).start()
 
 
-def warm_kernels(problem: Problem, settings: Settings, teeth, figures: bool,
-                 explorer: bool) -> list[threading.Thread]:
-    """Load or compile, in two background threads, the kernels that the end of a run calls
-    (the best design's time series and performance block, with ``explorer`` the explorer's
-    panels; with ``figures`` the motor map and the gearbox map of the figures), by calling
-    them once on the design ``teeth`` (any design of the run: the kernels depend on the
-    shapes, not on the values), while the main thread compiles or loads the chunk kernels
-    and runs the chunks.
+class WarmUp:
+    """The kernels that the end of a run calls (the best design's time series and
+    performance block, with ``explorer`` the explorer's panels; with ``figures`` the motor
+    map and the gearbox map of the figures), loaded or compiled in two background threads
+    by calling them once on the design ``teeth`` (any design of the run: the kernels depend
+    on the shapes, not on the values), while the main thread compiles or loads the chunk
+    kernels and runs the chunks.
 
-    On a cold cache each of these is a separate XLA compilation of several seconds that
-    would otherwise run one after the other at the end of the run, on one core; here they
-    run beside the chunk kernels' compilation, on the core it leaves free. The calls are the
-    run's own (the same functions, shapes and kernel keys), and
+    On a cold cache each of these is a separate XLA compilation of seconds that would
+    otherwise run one after the other at the end of the run; warm, a load from the user
+    cache. The calls are the run's own (the same functions, shapes and kernel keys), and
     :func:`evtx_jax.engine.kernels.cached_call` lets a kernel's first load and compilation
     happen once, a second thread waiting for it; nothing of the results is kept. A failure
-    here is ignored: the run's own call raises it where it belongs. Returns the threads
-    (the run joins them before it returns)."""
-    import jax.numpy as jnp
+    here is ignored: the run's own call raises it where it belongs.
 
-    from evtx_jax.engine.kernels import cached_call, simulate_design
+    :meth:`stop` ends it: no further kernel is started (each thread checks between kernels,
+    and also stops if JAX's precision has changed since :meth:`start`), and with ``wait``
+    the threads are joined (a kernel being compiled is finished first). The threads are not
+    daemons: an interpreter that ends while one compiles waits for it, since a daemon thread
+    inside XLA at the interpreter's teardown aborts the process."""
 
-    t = np.asarray(teeth)
+    def __init__(self):
+        self.threads: list[threading.Thread] = []
+        self._stop = threading.Event()
 
-    def design():
-        from evtx_jax.codesign.requirements import performance_columns
-        from evtx_jax.config import build_performance
+    def start(self, problem: Problem, settings: Settings, teeth, figures: bool,
+              explorer: bool) -> "WarmUp":
+        import jax
+        import jax.numpy as jnp
 
-        simulate_design(problem, jnp.asarray(t, jnp.int32))
-        performance_columns(problem, build_performance(settings, problem), t[None],
-                            np.zeros(1), block=1, kernel=performance_kernel)
-        if explorer:
-            from evtx_jax.explore.detail import compute_detail
+        from evtx_jax.engine.kernels import cached_call, simulate_design
 
-            compute_detail(problem, [("warm-up", t)])
+        t = np.asarray(teeth)
+        x64 = bool(jax.config.jax_enable_x64)
 
-    def maps():
-        from evtx_jax.gearbox.maps import efficiency_map, supports
-        from evtx_jax.report.figures import _motor_grid
+        def go() -> bool:
+            return not self._stop.is_set() and bool(jax.config.jax_enable_x64) == x64
 
-        if supports(problem.gearbox):
-            efficiency_map(problem, t, 0, call=cached_call)
-        _motor_grid(problem.motor)
+        def design():
+            from evtx_jax.codesign.requirements import performance_columns
+            from evtx_jax.config import build_performance
 
-    def quiet(fn):
-        def run():
-            try:
-                fn()
-            except Exception:       # noqa: BLE001: the run's own call reports it
-                pass
-        return run
+            if go():
+                simulate_design(problem, jnp.asarray(t, jnp.int32))
+            if go():
+                performance_columns(problem, build_performance(settings, problem), t[None],
+                                    np.zeros(1), block=1, kernel=performance_kernel)
+            if explorer and go():
+                from evtx_jax.explore.detail import compute_detail
 
-    # not daemons: an interpreter that ends while one compiles waits for it (a daemon thread
-    # inside XLA at the interpreter's teardown aborts the process); the command line leaves
-    # by os._exit on every path (evtx_jax.cli.runner), so Ctrl-C does not wait
-    threads = [threading.Thread(target=quiet(f), name=f"evtx-warm-{f.__name__}")
-               for f in ([design, maps] if figures else [design])]
-    for th in threads:
-        th.start()
-    return threads
+                compute_detail(problem, [("warm-up", t)])
+
+        def maps():
+            from evtx_jax.gearbox.maps import efficiency_map, supports
+            from evtx_jax.report.figures import _motor_grid
+
+            if supports(problem.gearbox) and go():
+                efficiency_map(problem, t, 0, call=cached_call)
+            if go():
+                _motor_grid(problem.motor)
+
+        def quiet(fn):
+            def run():
+                try:
+                    fn()
+                except Exception:       # noqa: BLE001: the run's own call reports it
+                    pass
+            return run
+
+        for f in ([design, maps] if figures else [design]):
+            th = threading.Thread(target=quiet(f), name=f"evtx-warm-{f.__name__}")
+            th.start()
+            self.threads.append(th)
+        return self
+
+    def join(self) -> None:
+        """Wait until every kernel is loaded (or has failed)."""
+        for th in self.threads:
+            th.join()
+
+    def stop(self, wait: bool = True) -> None:
+        """Start no further kernel; with ``wait``, join the threads."""
+        self._stop.set()
+        if wait:
+            self.join()
 
 
 class Phases:

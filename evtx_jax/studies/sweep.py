@@ -49,7 +49,7 @@ from evtx_jax.report.summary import finish_sweep, sweep_summary
 from evtx_jax.report.ties import TieTracker
 from evtx_jax.studies.common import (Phases, design_list, design_performance, no_design_meets,
                                      prepare_out_dir, preload_plots, problem_and_settings,
-                                     warm_kernels)
+                                     WarmUp)
 
 __all__ = ["run_sweep"]
 
@@ -62,6 +62,22 @@ PERF_GROUP = 8
 
 
 def run_sweep(cfg, out_dir: str | Path) -> dict:
+    """Exhaustive sweep of a composed config (:func:`_sweep`); the background warm-up of the
+    run's end (:class:`~evtx_jax.studies.common.WarmUp`) is stopped and waited for on
+    every way out but Ctrl-C (the command line then leaves at once, by ``os._exit``), so that
+    no warm-up outlives its run in a process that goes on (another run, another precision)."""
+    warm = WarmUp()
+    interrupted = False
+    try:
+        return _sweep(cfg, out_dir, warm)
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
+    finally:
+        warm.stop(wait=not interrupted)
+
+
+def _sweep(cfg, out_dir: str | Path, warm: "WarmUp") -> dict:
     """Exhaustive sweep of a composed config; writes the output contract to ``out_dir``.
 
     With ``sweep.shard=I/N`` only shard I's slice of the design list is evaluated (see
@@ -163,13 +179,12 @@ def run_sweep(cfg, out_dir: str | Path) -> dict:
         t_write += time.perf_counter() - tw
 
     n_written = 0                      # rows of the designs file (written in the background)
-    warm = []                          # the background warm-up of the end's kernels
     early_best = None                  # screening: (row, simulation) of the optimum
     if mine.shape[0]:
         # the kernels of the run's end (best design, figures, explorer) in the background,
-        # beside the chunk kernels' compilation (common.warm_kernels)
-        warm = warm_kernels(problem, settings, mine[0], figures=shard is None and run.plots,
-                            explorer=shard is None and run.explorer)
+        # beside the chunk kernels' compilation (common.WarmUp)
+        warm.start(problem, settings, mine[0], figures=shard is None and run.plots,
+                   explorer=shard is None and run.explorer)
         # compile once, timed apart from the evaluation
         t_compile, _ = time_compile(kernel_problem, mine, chunk)
         if screen is not None:                     # the exact kernel of the confirmation
@@ -276,8 +291,6 @@ def run_sweep(cfg, out_dir: str | Path) -> dict:
             from evtx_jax.explore.hook import finish_with_explorer
 
             summary = finish_with_explorer(out, problem, summary)
-        for th in warm:                         # done by now: their kernels were all used
-            th.join()
         return summary
     # a shard: its own summary (no figures) and shard.json, written last
     shard_counts = {**counts, "n_evaluated": int(mine.shape[0])}
@@ -315,8 +328,6 @@ def run_sweep(cfg, out_dir: str | Path) -> dict:
         print_summary(summary, out)
     else:
         print(f"  shard {shard[0]}/{shard[1]}: no feasible design; outputs: {out}")
-    for th in warm:
-        th.join()
     return summary
 
 
