@@ -205,14 +205,10 @@ class WarmUp:
             return not self._stop.is_set() and bool(jax.config.jax_enable_x64) == x64
 
         def design():
-            from evtx_jax.codesign.requirements import performance_columns
-            from evtx_jax.config import build_performance
-
             if go():
-                simulate_design(problem, jnp.asarray(t, jnp.int32))
-            if go():
-                performance_columns(problem, build_performance(settings, problem), t[None],
-                                    np.zeros(1), block=1, kernel=performance_kernel)
+                res, _ = simulate_design(problem, jnp.asarray(t, jnp.int32))
+                if go():
+                    design_performance(problem, settings, t, res)
             if explorer and go():
                 from evtx_jax.explore.detail import compute_detail
 
